@@ -1,0 +1,45 @@
+"""redax: abstraction-based control synthesis with relational interfaces over BDDs."""
+
+from redax.bdd import Manager
+from redax.errors import (
+    BDDMemoryError,
+    CompositionError,
+    ControllerError,
+    NotASinkError,
+    NotRefinableError,
+    OutOfDomainError,
+    PersistError,
+    PrecisionError,
+    RedaxError,
+    SignatureMismatchError,
+    SpaceError,
+    SynthesisError,
+    UnknownVariableError,
+)
+from redax.interface import Interface
+from redax.ops import (
+    coarsen,
+    compose,
+    ihide,
+    nonblock,
+    ohide,
+    parallel,
+    refine,
+    refine_all,
+    refines,
+    rename,
+    series,
+    shared_refinable,
+)
+from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BDDMemoryError", "CompositionError", "ControllerError", "DiscreteSet", "DynamicCover",
+    "EmbeddedGrid", "FixedCover", "Interface", "Manager", "NotASinkError", "NotRefinableError",
+    "OutOfDomainError", "PersistError", "PrecisionError", "RedaxError", "SignatureMismatchError",
+    "Space", "SpaceError", "SynthesisError", "UnknownVariableError", "coarsen", "compose", "ihide",
+    "nonblock", "ohide", "parallel", "refine", "refine_all", "refines", "rename", "series",
+    "shared_refinable",
+]

@@ -1,0 +1,272 @@
+"""The BDD manager: the one module that calls into `dd`.
+
+A variable `x` of a cover space is the bit-vector `x_0 ... x_{n-1}`, most significant bit first.
+Bits are declared on demand; `declare("x", "x_next", bits=7)` interleaves the bits of the names it
+is given (x_0, x_next_0, x_1, x_next_1, ...), which is the order relational products want.
+
+`dd.cudd` is the backend by default; where CUDD cannot be imported, `dd.autoref` (pure Python,
+several times slower) is used with a warning. Dynamic reordering is off unless asked for.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from collections.abc import Iterable, Iterator, Mapping
+from typing import Any
+
+from redax.errors import BDDMemoryError, SignatureMismatchError, SpaceError, UnknownVariableError
+
+try:  # pragma: no branch - depends on the platform's wheels
+    import dd.cudd as _cudd
+except ImportError:  # pragma: no cover - CUDD wheels exist for CPython 3.11-3.13 on Linux x86_64
+    _cudd = None
+import dd.autoref as _autoref
+
+Node = Any
+"""A BDD node of the active backend (`dd.cudd.Function` or `dd.autoref.Function`)."""
+
+_BIT = re.compile(r"^(?P<var>.+)_(?P<idx>\d+)$")
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def bit_name(var: str, k: int) -> str:
+    """The name of bit `k` (0 = most significant) of variable `var`."""
+    return f"{var}_{k}"
+
+
+def split_bit(bit: str) -> tuple[str, int]:
+    """Inverse of `bit_name`: `'x_3' -> ('x', 3)`."""
+    m = _BIT.match(bit)
+    if m is None:
+        raise UnknownVariableError(f"{bit!r} is not a bit name of the form <variable>_<index>")
+    return m.group("var"), int(m.group("idx"))
+
+
+class Manager:
+    """A BDD manager with named multi-bit variables and a registry of their spaces.
+
+    Parameters
+    ----------
+    backend: ``"cudd"`` (default; falls back to ``"autoref"`` with a warning) or ``"autoref"``.
+    max_memory: hard cap in bytes on CUDD's memory; past it operations raise `BDDMemoryError`.
+    reordering: enable CUDD's dynamic variable reordering (off by default: set the order instead).
+    """
+
+    def __init__(
+        self,
+        backend: str = "cudd",
+        *,
+        max_memory: int | None = None,
+        reordering: bool = False,
+    ) -> None:
+        if backend not in ("cudd", "autoref"):
+            raise ValueError(f"unknown BDD backend {backend!r}; use 'cudd' or 'autoref'")
+        if backend == "cudd" and _cudd is None:  # pragma: no cover
+            warnings.warn(
+                "dd.cudd is not available on this platform; falling back to dd.autoref "
+                "(pure Python, 5-8x slower)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            backend = "autoref"
+        self.backend = backend
+        self._bdd = _cudd.BDD() if backend == "cudd" else _autoref.BDD()
+        self._bdd.configure(reordering=reordering)
+        if max_memory is not None:
+            self.set_max_memory(max_memory)
+        self._nbits: dict[str, int] = {}
+        self._spaces: dict[str, Any] = {}
+        self._partners: dict[str, tuple[str, ...]] = {}
+
+    # ------------------------------------------------------------------ settings
+    def set_max_memory(self, max_memory: int) -> None:
+        """Cap CUDD's memory at `max_memory` bytes (CUDD only)."""
+        if max_memory <= 0:
+            raise ValueError(f"max_memory must be positive, got {max_memory}")
+        if self.backend == "cudd":
+            self._bdd.configure(max_memory=int(max_memory))
+        self.max_memory = int(max_memory)
+
+    def set_reordering(self, enabled: bool) -> None:
+        """Turn dynamic variable reordering on or off."""
+        self._bdd.configure(reordering=bool(enabled))
+
+    def reorder(self, order: Mapping[str, int] | None = None) -> None:
+        """Reorder the bits to the levels in `order` (bit name -> level), or sift once if None."""
+        if self.backend == "cudd":
+            _cudd.reorder(self._bdd, None if order is None else dict(order))
+        else:
+            _autoref.reorder(self._bdd, None if order is None else dict(order))
+
+    # ------------------------------------------------------------------ variables
+    def register(self, name: str, space: Any) -> None:
+        """Bind variable `name` to `space`; a name keeps one space for the manager's lifetime."""
+        if not isinstance(name, str) or _NAME.match(name) is None or _BIT.match(name):
+            raise SpaceError(
+                f"variable name {name!r} must be an identifier that does not end in _<digits>"
+            )
+        known = self._spaces.get(name)
+        if known is None:
+            self._spaces[name] = space
+        elif known != space:
+            raise SignatureMismatchError(
+                f"variable {name!r} is bound to {known!r} in this manager, not to {space!r}"
+            )
+
+    def space(self, name: str) -> Any:
+        """The space variable `name` was registered with."""
+        try:
+            return self._spaces[name]
+        except KeyError:
+            raise UnknownVariableError(
+                f"unknown variable {name!r}; known: {sorted(self._spaces)}"
+            ) from None
+
+    @property
+    def variables(self) -> dict[str, Any]:
+        """All registered variables and their spaces."""
+        return dict(self._spaces)
+
+    def declare(self, *names: str, bits: int) -> None:
+        """Declare the first `bits` bits of each name, interleaving the names bit by bit."""
+        if bits < 0:
+            raise ValueError(f"bits must be >= 0, got {bits}")
+        for n in names:
+            if n not in self._spaces:
+                raise UnknownVariableError(
+                    f"declare {n!r}: register the variable with a space first"
+                )
+        if len(names) > 1:
+            for n in names:
+                self._partners[n] = tuple(names)
+        new: list[str] = []
+        for k in range(bits):
+            for n in names:
+                if k >= self._nbits.get(n, 0):
+                    new.append(bit_name(n, k))
+        if new:
+            self._bdd.declare(*new)
+        for n in names:
+            self._nbits[n] = max(self._nbits.get(n, 0), bits)
+
+    def ensure_bits(self, name: str, bits: int) -> None:
+        """Declare bits of `name` (and of the names declared interleaved with it) up to `bits`."""
+        if self._nbits.get(name, 0) < bits:
+            self.declare(*self._partners.get(name, (name,)), bits=bits)
+
+    def declared_bits(self, name: str) -> int:
+        """How many bits of `name` are declared."""
+        return self._nbits.get(name, 0)
+
+    def bits(self, name: str, n: int | None = None) -> list[str]:
+        """Names of the first `n` bits of `name` (all declared bits if `n` is None)."""
+        if name not in self._spaces:
+            raise UnknownVariableError(f"unknown variable {name!r}; known: {sorted(self._spaces)}")
+        have = self._nbits.get(name, 0)
+        n = have if n is None else n
+        if n > have:
+            self.ensure_bits(name, n)
+        return [bit_name(name, k) for k in range(n)]
+
+    def bits_of(self, names: Iterable[str]) -> list[str]:
+        """All declared bits of all `names`."""
+        return [b for n in names for b in self.bits(n)]
+
+    def level_of(self, bit: str) -> int:
+        """The level of a declared bit in the current order."""
+        return self._bdd.level_of_var(bit)
+
+    # ------------------------------------------------------------------ functions
+    @property
+    def true(self) -> Node:
+        return self._bdd.true
+
+    @property
+    def false(self) -> Node:
+        return self._bdd.false
+
+    def var(self, bit: str) -> Node:
+        """The BDD of one declared bit."""
+        return self._bdd.var(bit)
+
+    def exist(self, bits: Iterable[str], u: Node) -> Node:
+        """Existential quantification over `bits`."""
+        bits = list(bits)
+        return self._bdd.exist(bits, u) if bits else u
+
+    def forall(self, bits: Iterable[str], u: Node) -> Node:
+        """Universal quantification over `bits`."""
+        bits = list(bits)
+        return self._bdd.forall(bits, u) if bits else u
+
+    def and_exists(self, u: Node, v: Node, bits: Iterable[str]) -> Node:
+        """The relational product `E bits (u & v)` (one CUDD call where available)."""
+        bits = list(bits)
+        if not bits:
+            return u & v
+        if self.backend == "cudd":
+            return _cudd.and_exists(u, v, bits)
+        return self._bdd.exist(bits, u & v)
+
+    def ite(self, c: Node, t: Node, e: Node) -> Node:
+        return self._bdd.ite(c, t, e)
+
+    def let(self, mapping: Mapping[str, str], u: Node) -> Node:
+        """Rename bits (old bit name -> new bit name); targets must be declared."""
+        mapping = {k: v for k, v in mapping.items() if k != v}
+        return self._bdd.let(mapping, u) if mapping else u
+
+    def cube(self, assignment: Mapping[str, bool]) -> Node:
+        """The conjunction of literals of a partial assignment to bits."""
+        return self._bdd.cube(dict(assignment))
+
+    def support(self, u: Node) -> set[str]:
+        """The bits a BDD depends on."""
+        return set(self._bdd.support(u))
+
+    def count(self, u: Node, nvars: int) -> int:
+        """Number of satisfying assignments over `nvars` bits (u's support must fit in them)."""
+        if u == self._bdd.false:
+            return 0
+        return int(self._bdd.count(u, nvars=nvars))
+
+    def pick_iter(self, u: Node, care_bits: Iterable[str]) -> Iterator[dict[str, bool]]:
+        """Iterate over the satisfying assignments to `care_bits` (use on small sets only)."""
+        return self._bdd.pick_iter(u, care_vars=set(care_bits))
+
+    def pick(self, u: Node, care_bits: Iterable[str] | None = None) -> dict[str, bool] | None:
+        """One satisfying assignment, or None for false."""
+        return self._bdd.pick(u, care_vars=None if care_bits is None else set(care_bits))
+
+    @staticmethod
+    def dag_size(u: Node) -> int:
+        """Number of nodes of one BDD."""
+        return int(u.dag_size)
+
+    def node_count(self) -> int:
+        """Number of live nodes in the manager."""
+        return len(self._bdd)
+
+    def dump(self, path: str, roots: Mapping[str, Node]) -> None:
+        """Write several named roots to a JSON file."""
+        self._bdd.dump(path, roots=dict(roots), filetype="json")
+
+    def load(self, path: str) -> dict[str, Node]:
+        """Read named roots from a JSON file written by `dump` (declares missing bits)."""
+        roots = self._bdd.load(path)
+        if not isinstance(roots, dict):
+            roots = {str(i): r for i, r in enumerate(roots)}
+        return roots
+
+    @property
+    def raw(self) -> Any:
+        """The underlying `dd` manager, for backend-specific tuning only."""
+        return self._bdd
+
+
+def is_memory_error(exc: BaseException) -> bool:
+    """Whether an exception raised inside CUDD means the memory cap was hit."""
+    if isinstance(exc, MemoryError | BDDMemoryError):
+        return True
+    return isinstance(exc, RuntimeError) and "memory" in str(exc).lower()

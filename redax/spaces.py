@@ -1,0 +1,468 @@
+"""Quantizers: the finite spaces a variable's bit-vector names cells of.
+
+- `DynamicCover(lb, ub, periodic)`: n bits name one of 2^n equal cells of [lb, ub]; a prefix of k
+  bits names the union of the 2^(n-k) cells below it (dynamic precision). Periodic covers wrap
+  [lb, ub) around and use reflected Gray code, so neighbouring cells differ in one bit.
+- `FixedCover(lb, ub, bins, periodic)`: `bins` equal cells in ceil(log2 bins) bits; codes past the
+  last cell lie outside the space and `space_bdd` excludes them.
+- `EmbeddedGrid(num, lb, ub)`: `num` evenly spaced points of [lb, ub] (e.g. control inputs).
+- `DiscreteSet(n)`: the integers 0..n-1.
+
+Cells are half-open `[lb + i w, lb + (i + 1) w)`, the last one closed on non-periodic spaces, so a
+point lies in exactly one cell and `index` is monotone in the point: the over-approximation of a
+box (all cells that meet it) is the index range from the cell of its lower end to the cell of its
+upper end.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from redax.bdd import Manager, Node
+from redax.bitvec import from_bits, gray, interval_bdd, to_bits, ungray
+from redax.errors import OutOfDomainError, PrecisionError, SpaceError
+
+Box = tuple[float, float]
+
+
+def _ceil_log2(n: int) -> int:
+    return 0 if n <= 1 else int(math.ceil(math.log2(n)))
+
+
+def _split_cyclic(lo: int, hi: int, m: int) -> list[tuple[int, int]]:
+    """Index range lo..hi on a cycle of m cells (hi may run past m - 1) as ranges within 0..m-1."""
+    if hi - lo + 1 >= m:
+        return [(0, m - 1)]
+    lo_w = lo % m
+    hi_w = lo_w + (hi - lo)
+    if hi_w < m:
+        return [(lo_w, hi_w)]
+    return [(lo_w, m - 1), (0, hi_w - m)]
+
+
+class Space(ABC):
+    """A finite space whose elements are named by bit-vectors, most significant bit first."""
+
+    periodic: bool = False
+    dynamic: ClassVar[bool] = False
+
+    # -- precision ---------------------------------------------------------------------------
+    @property
+    @abstractmethod
+    def num_bits(self) -> int | None:
+        """The fixed number of bits, or None when the precision is chosen per interface."""
+
+    def resolve_bits(self, nbits: int | None) -> int:
+        """Check a requested precision and return it (the fixed one when `nbits` is None)."""
+        fixed = self.num_bits
+        if fixed is None:
+            if nbits is None:
+                raise PrecisionError(f"{self!r} has dynamic precision: give the number of bits")
+            if not 0 <= int(nbits) <= 62:
+                raise PrecisionError(f"{self!r}: precision must be in 0..62 bits, got {nbits}")
+            return int(nbits)
+        if nbits is not None and int(nbits) != fixed:
+            raise PrecisionError(f"{self!r} has exactly {fixed} bits, not {nbits}")
+        return fixed
+
+    @abstractmethod
+    def ncells(self, nbits: int | None = None) -> int:
+        """Number of elements of the space at a precision."""
+
+    # -- points ------------------------------------------------------------------------------
+    @abstractmethod
+    def index(self, values: np.ndarray | float, nbits: int | None = None, name: str = "value"
+              ) -> np.ndarray:
+        """Element index of each value; `OutOfDomainError` naming `name` outside the space."""
+
+    def _code_of_index(self, idx: np.ndarray, nbits: int) -> np.ndarray:
+        return idx
+
+    def _index_of_code(self, code: np.ndarray, nbits: int) -> np.ndarray:
+        return code
+
+    def codes(self, values: np.ndarray | float, nbits: int | None = None, name: str = "value"
+              ) -> np.ndarray:
+        """The code (bit-vector as an integer) of each value."""
+        n = self.resolve_bits(nbits)
+        return self._code_of_index(self.index(values, n, name), n)
+
+    def pt2bv(self, value: float, nbits: int | None = None, name: str = "value"
+              ) -> tuple[bool, ...]:
+        """The bit-vector of the cell (or point) that contains `value`."""
+        n = self.resolve_bits(nbits)
+        return tuple(bool(b) for b in to_bits(self.codes(value, n, name), n).reshape(-1))
+
+    def bv2index(self, bv: tuple[bool, ...] | list[bool]) -> int:
+        """Index of the element named by a full-precision bit-vector."""
+        n = len(bv)
+        idx = int(self._index_of_code(np.int64(from_bits(bv) if n else 0), n))
+        if idx >= self.ncells(n):
+            raise OutOfDomainError(f"bit-vector {tuple(bv)} is an unused code of {self!r}")
+        return idx
+
+    @abstractmethod
+    def bv2box(self, bv: tuple[bool, ...] | list[bool]) -> Box:
+        """The box (interval) named by a bit-vector."""
+
+    @abstractmethod
+    def cell_bounds(self, idx: np.ndarray, nbits: int | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper ends of the elements with indices `idx` (vectorized)."""
+
+    # -- sets --------------------------------------------------------------------------------
+    @abstractmethod
+    def index_ranges(self, box: Box, nbits: int, inner: bool, clip: bool, name: str
+                     ) -> list[tuple[int, int]]:
+        """The element indices that meet (`inner=False`) or lie inside (`inner=True`) a box."""
+
+    def _ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]]) -> Node:
+        out = mgr.false
+        for lo, hi in ranges:
+            out |= interval_bdd(mgr, bits, lo, hi, use_gray=self.periodic)
+        return out
+
+    def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
+                inner: bool = False, clip: bool = False) -> Node:
+        """BDD over `name`'s bits of the cells meeting `box` (or inside it, with `inner`).
+
+        A box reaching outside a bounded space raises `OutOfDomainError` unless `clip` is set.
+        Costs O(nbits) BDD operations: the set is built from index intervals, not cell by cell.
+        """
+        n = self.resolve_bits(nbits)
+        ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name)
+        return self._ranges_bdd(mgr, mgr.bits(name, n), ranges)
+
+    def space_bdd(self, mgr: Manager, name: str, nbits: int | None = None) -> Node:
+        """BDD of every valid code of `name` at a precision (unused codes excluded)."""
+        n = self.resolve_bits(nbits)
+        m = self.ncells(n)
+        if m == 1 << n:
+            return mgr.true
+        return self._ranges_bdd(mgr, mgr.bits(name, n), [(0, m - 1)])
+
+    def point_bdd(self, mgr: Manager, name: str, value: float, nbits: int | None = None) -> Node:
+        """BDD of the one cell containing `value`."""
+        n = self.resolve_bits(nbits)
+        code = int(self.codes(value, n, name).reshape(-1)[0])
+        bits = mgr.bits(name, n)
+        return mgr.cube({b: bool((code >> (n - 1 - k)) & 1) for k, b in enumerate(bits)})
+
+
+# ---------------------------------------------------------------------------------------------
+class _Interval(Space):
+    """Shared arithmetic of the covers of an interval [lb, ub] by equal cells."""
+
+    lb: float
+    ub: float
+    periodic: bool
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lb) and math.isfinite(self.ub)) or not self.lb < self.ub:
+            raise SpaceError(
+                f"{type(self).__name__} needs finite lb < ub, got [{self.lb}, {self.ub}]"
+            )
+
+    @property
+    def period(self) -> float:
+        return self.ub - self.lb
+
+    def _t(self, v: np.ndarray, m: int) -> np.ndarray:
+        """Continuous cell coordinate: (v - lb) / (ub - lb) * m (monotone in v)."""
+        return (v - self.lb) / (self.ub - self.lb) * m
+
+    def _wrap(self, v: np.ndarray) -> np.ndarray:
+        return self.lb + np.mod(v - self.lb, self.period)
+
+    def _check_values(self, v: np.ndarray, name: str) -> None:
+        if not np.all(np.isfinite(v)):
+            raise OutOfDomainError(f"{name} = {v[~np.isfinite(v)][:3].tolist()} is not finite")
+        if not self.periodic:
+            bad = (v < self.lb) | (v > self.ub)
+            if np.any(bad):
+                raise OutOfDomainError(
+                    f"{name} = {v[bad][:3].tolist()} lies outside [{self.lb}, {self.ub}]"
+                )
+
+    def index(self, values, nbits=None, name="value"):
+        n = self.resolve_bits(nbits)
+        m = self.ncells(n)
+        v = np.asarray(values, dtype=float)
+        self._check_values(v, name)
+        if self.periodic:
+            v = self._wrap(v)
+        idx = np.floor(self._t(v, m)).astype(np.int64)
+        return idx % m if self.periodic else np.clip(idx, 0, m - 1)
+
+    def cell_bounds(self, idx, nbits=None):
+        n = self.resolve_bits(nbits)
+        w = self.period / self.ncells(n)
+        idx = np.asarray(idx, dtype=float)
+        return self.lb + idx * w, self.lb + (idx + 1) * w
+
+    def bv2box(self, bv):
+        lo, hi = self.cell_bounds(self.bv2index(bv), len(bv))
+        return float(lo), float(hi)
+
+    def index_ranges(self, box, nbits, inner, clip, name):
+        a, b = box
+        m = self.ncells(nbits)
+        if not (math.isfinite(a) and math.isfinite(b)):
+            if self.periodic or not clip:
+                raise OutOfDomainError(f"box of {name} [{a}, {b}] is not finite")
+        if self.periodic:
+            if b < a:  # written as a wrap-around box
+                b += self.period
+            if b - a >= self.period:
+                return [(0, m - 1)]
+            a_w = float(self._wrap(np.float64(a)))
+            b_u = a_w + (b - a)
+            if inner:
+                lo = math.ceil(self._t(a_w, m))
+                hi = math.floor(self._t(b_u, m)) - 1
+                return [] if hi < lo else _split_cyclic(lo, hi, m)
+            ia = int(self.index(a_w, nbits, name))
+            ib = int(self.index(b_u, nbits, name))
+            if b_u < self.ub:
+                return [(ia, ib)] if ib >= ia else [(0, m - 1)]
+            return [(ia, m - 1), (0, ib)] if ib < ia else [(0, m - 1)]
+        if b < a:
+            raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
+        if a < self.lb or b > self.ub:
+            if not clip:
+                raise OutOfDomainError(
+                    f"box of {name} [{a}, {b}] reaches outside the space [{self.lb}, {self.ub}]"
+                )
+            a, b = max(a, self.lb), min(b, self.ub)
+            if b < a:
+                return []
+        if inner:
+            lo = math.ceil(self._t(a, m))
+            hi = m - 1 if b >= self.ub else math.floor(self._t(b, m)) - 1
+            return [(lo, hi)] if lo <= hi else []
+        return [(int(self.index(a, nbits, name)), int(self.index(b, nbits, name)))]
+
+
+@dataclass(frozen=True)
+class DynamicCover(_Interval):
+    """[lb, ub] split into 2^n equal cells by n bits; periodic covers use Gray code."""
+
+    lb: float
+    ub: float
+    periodic: bool = False
+    dynamic: ClassVar[bool] = True
+
+    @property
+    def num_bits(self) -> None:
+        return None
+
+    def ncells(self, nbits=None):
+        return 1 << self.resolve_bits(nbits)
+
+    def _code_of_index(self, idx, nbits):
+        return gray(idx) if self.periodic else idx
+
+    def _index_of_code(self, code, nbits):
+        return ungray(code, nbits) if self.periodic else code
+
+
+@dataclass(frozen=True)
+class FixedCover(_Interval):
+    """[lb, ub] split into `bins` equal cells, encoded in ceil(log2 bins) bits.
+
+    Periodic fixed covers use a cyclic Gray code: cell i < bins/2 gets gray(i) and cell
+    i >= bins/2 gets gray(i + 2^n - bins), so cells 0 and bins-1 are neighbours too. That needs
+    an even number of bins.
+    """
+
+    lb: float
+    ub: float
+    bins: int
+    periodic: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if int(self.bins) != self.bins or self.bins < 1:
+            raise SpaceError(f"FixedCover needs a positive whole number of bins, got {self.bins}")
+        if self.periodic and self.bins % 2 and self.bins > 1:
+            raise SpaceError(
+                f"a periodic FixedCover needs an even number of bins for a cyclic Gray code, "
+                f"got {self.bins}"
+            )
+
+    @property
+    def num_bits(self) -> int:
+        return _ceil_log2(self.bins)
+
+    def ncells(self, nbits=None):
+        self.resolve_bits(nbits)
+        return self.bins
+
+    def _shift(self, n: int) -> int:
+        return (1 << n) - self.bins
+
+    def _code_of_index(self, idx, nbits):
+        if not self.periodic:
+            return idx
+        j = np.where(idx < self.bins // 2, idx, idx + self._shift(nbits))
+        return gray(j)
+
+    def _index_of_code(self, code, nbits):
+        if not self.periodic:
+            return code
+        j = ungray(code, nbits)
+        half, shift = self.bins // 2, self._shift(nbits)
+        inner_gap = (j >= half) & (j < half + shift)
+        return np.where(j < half, j, np.where(inner_gap, self.bins + j, j - shift))
+
+    def _ranges_bdd(self, mgr, bits, ranges):
+        if not self.periodic:
+            return super()._ranges_bdd(mgr, bits, ranges)
+        half, shift = self.bins // 2, self._shift(len(bits))
+        pieces: list[tuple[int, int]] = []
+        for lo, hi in ranges:
+            if lo < half:
+                pieces.append((lo, min(hi, half - 1)))
+            if hi >= half:
+                pieces.append((max(lo, half) + shift, hi + shift))
+        out = mgr.false
+        for lo, hi in pieces:
+            out |= interval_bdd(mgr, bits, lo, hi, use_gray=True)
+        return out
+
+    def bv2box(self, bv):
+        if len(bv) != self.num_bits:
+            raise PrecisionError(
+                f"{self!r} names cells with exactly {self.num_bits} bits, got {len(bv)}"
+            )
+        return super().bv2box(bv)
+
+
+@dataclass(frozen=True)
+class EmbeddedGrid(Space):
+    """`num` evenly spaced points lb, lb + s, ..., ub of the reals, indexed 0..num-1 in binary."""
+
+    num: int
+    lb: float
+    ub: float
+
+    def __post_init__(self) -> None:
+        if int(self.num) != self.num or self.num < 1:
+            raise SpaceError(
+                f"EmbeddedGrid needs a positive whole number of points, got {self.num}"
+            )
+        if not (math.isfinite(self.lb) and math.isfinite(self.ub)) or self.lb > self.ub:
+            raise SpaceError(f"EmbeddedGrid needs finite lb <= ub, got [{self.lb}, {self.ub}]")
+        if self.num > 1 and self.lb == self.ub:
+            raise SpaceError(f"EmbeddedGrid of {self.num} points needs lb < ub")
+
+    @property
+    def num_bits(self) -> int:
+        return _ceil_log2(self.num)
+
+    def ncells(self, nbits=None):
+        self.resolve_bits(nbits)
+        return self.num
+
+    @property
+    def step(self) -> float:
+        return (self.ub - self.lb) / (self.num - 1) if self.num > 1 else 0.0
+
+    @property
+    def points(self) -> np.ndarray:
+        """All points of the grid, in index order."""
+        return np.linspace(self.lb, self.ub, self.num)
+
+    def _tol(self) -> float:
+        return 1e-9 * max(abs(self.lb), abs(self.ub), self.step, 1.0)
+
+    def index(self, values, nbits=None, name="value"):
+        self.resolve_bits(nbits)
+        v = np.asarray(values, dtype=float)
+        tol = self._tol()
+        bad = ~np.isfinite(v) | (v < self.lb - tol) | (v > self.ub + tol)
+        if np.any(bad):
+            raise OutOfDomainError(
+                f"{name} = {v[bad][:3].tolist()} lies outside the grid [{self.lb}, {self.ub}]"
+            )
+        if self.num == 1:
+            return np.zeros(v.shape, dtype=np.int64)
+        return np.clip(np.rint((v - self.lb) / self.step), 0, self.num - 1).astype(np.int64)
+
+    def cell_bounds(self, idx, nbits=None):
+        p = self.lb + np.asarray(idx, dtype=float) * self.step
+        return p, p
+
+    def bv2box(self, bv):
+        p = float(self.points[self.bv2index(bv)])
+        return p, p
+
+    def index_ranges(self, box, nbits, inner, clip, name):
+        a, b = box
+        if b < a:
+            raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
+        tol = self._tol()
+        if (a < self.lb - tol or b > self.ub + tol) and not clip:
+            raise OutOfDomainError(
+                f"box of {name} [{a}, {b}] reaches outside the grid [{self.lb}, {self.ub}]"
+            )
+        if self.num == 1:
+            return [(0, 0)] if a - tol <= self.lb <= b + tol else []
+        lo = max(math.ceil((a - self.lb) / self.step - 1e-9), 0)
+        hi = min(math.floor((b - self.lb) / self.step + 1e-9), self.num - 1)
+        return [(lo, hi)] if lo <= hi else []
+
+
+@dataclass(frozen=True)
+class DiscreteSet(Space):
+    """The integers 0..n-1 in ceil(log2 n) bits."""
+
+    n: int
+
+    def __post_init__(self) -> None:
+        if int(self.n) != self.n or self.n < 1:
+            raise SpaceError(f"DiscreteSet needs a positive whole size, got {self.n}")
+
+    @property
+    def num_bits(self) -> int:
+        return _ceil_log2(self.n)
+
+    def ncells(self, nbits=None):
+        self.resolve_bits(nbits)
+        return self.n
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.arange(self.n, dtype=float)
+
+    def index(self, values, nbits=None, name="value"):
+        self.resolve_bits(nbits)
+        v = np.asarray(values, dtype=float)
+        bad = ~np.isfinite(v) | (v != np.round(v)) | (v < 0) | (v > self.n - 1)
+        if np.any(bad):
+            raise OutOfDomainError(
+                f"{name} = {v[bad][:3].tolist()} is not an integer in 0..{self.n - 1}"
+            )
+        return v.astype(np.int64)
+
+    def cell_bounds(self, idx, nbits=None):
+        p = np.asarray(idx, dtype=float)
+        return p, p
+
+    def bv2box(self, bv):
+        k = float(self.bv2index(bv))
+        return k, k
+
+    def index_ranges(self, box, nbits, inner, clip, name):
+        a, b = box
+        if b < a:
+            raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
+        if (a < 0 or b > self.n - 1) and not clip:
+            raise OutOfDomainError(f"box of {name} [{a}, {b}] reaches outside 0..{self.n - 1}")
+        lo, hi = max(math.ceil(a), 0), min(math.floor(b), self.n - 1)
+        return [(lo, hi)] if lo <= hi else []
