@@ -266,7 +266,11 @@ class Manager:
 
 
 def is_memory_error(exc: BaseException) -> bool:
-    """Whether an exception raised inside CUDD means the memory cap was hit."""
+    """Whether an exception raised inside CUDD means the memory cap was hit.
+
+    Past `max_memory` CUDD returns NULL nodes, which dd.cudd reports as a ValueError about a
+    `NULL` pointer; the manager stays usable.
+    """
     if isinstance(exc, MemoryError | BDDMemoryError):
         return True
-    return isinstance(exc, RuntimeError) and "memory" in str(exc).lower()
+    return isinstance(exc, ValueError | RuntimeError) and "NULL" in str(exc)
