@@ -1,0 +1,199 @@
+"""Save and load interfaces and controllers: one versioned, checksummed JSON file.
+
+A file holds the BDD roots (CUDD's JSON dump, embedded), the spaces, names and precisions of the
+variables, the variable order, the library version, free-form metadata (how the abstraction was
+made: sampler, over-approximator, sound or empirical) and a SHA-256 checksum of all of that.
+Writing is atomic: the file is written beside its target and moved over it in one `os.replace`.
+Loading works in a fresh process and a fresh manager, and names what is wrong with a bad file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from redax.bdd import Manager, Node
+from redax.errors import PersistError
+from redax.interface import Interface
+from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+
+FORMAT = "redax"
+FORMAT_VERSION = 1
+
+
+# ------------------------------------------------------------------------------------ spaces
+def space_to_dict(space: Space) -> dict[str, Any]:
+    """A JSON-able description of a space."""
+    if isinstance(space, DynamicCover):
+        return {"type": "DynamicCover", "lb": space.lb, "ub": space.ub, "periodic": space.periodic}
+    if isinstance(space, FixedCover):
+        return {"type": "FixedCover", "lb": space.lb, "ub": space.ub, "bins": space.bins,
+                "periodic": space.periodic}
+    if isinstance(space, EmbeddedGrid):
+        return {"type": "EmbeddedGrid", "num": space.num, "lb": space.lb, "ub": space.ub}
+    if isinstance(space, DiscreteSet):
+        return {"type": "DiscreteSet", "n": space.n}
+    raise PersistError(f"cannot save a space of type {type(space).__name__}")
+
+
+def space_from_dict(d: Mapping[str, Any]) -> Space:
+    """Inverse of `space_to_dict`."""
+    kinds = {"DynamicCover": DynamicCover, "FixedCover": FixedCover,
+             "EmbeddedGrid": EmbeddedGrid, "DiscreteSet": DiscreteSet}
+    try:
+        cls = kinds[d["type"]]
+        args = {k: v for k, v in d.items() if k != "type"}
+        return cls(**args)
+    except (KeyError, TypeError) as exc:
+        raise PersistError(f"unknown or malformed space description {dict(d)!r}") from exc
+
+
+# ------------------------------------------------------------------------------------ bundles
+@dataclass
+class Bundle:
+    """What a file holds: named BDD roots over named variables, plus metadata."""
+
+    kind: str
+    roots: dict[str, Node]
+    variables: dict[str, Space]
+    payload: dict[str, Any] = field(default_factory=dict)
+
+
+def _checksum(body: Mapping[str, Any]) -> str:
+    canon = json.dumps(body, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
+def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
+    """Write a bundle atomically to `path`."""
+    from redax import __version__
+
+    if not bundle.roots:
+        raise PersistError("nothing to save: a bundle needs at least one BDD root")
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        dump = os.path.join(tmp, "bdd.json")
+        mgr.dump(dump, bundle.roots)
+        with open(dump) as fh:
+            bdd_text = fh.read()  # dd reads its JSON dump line by line: keep the text verbatim
+    support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
+                     key=mgr.level_of)
+    body = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "library_version": __version__,
+        "kind": bundle.kind,
+        "variables": {n: space_to_dict(s) for n, s in bundle.variables.items()},
+        "order": support,
+        "payload": bundle.payload,
+        "bdd": bdd_text,
+    }
+    text = json.dumps({**body, "checksum": _checksum(body)})
+    fd, tmp_path = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".redax")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp_path, path)
+    except BaseException:
+        if os.path.exists(tmp_path):
+            os.unlink(tmp_path)
+        raise
+
+
+def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str | None = None
+                ) -> tuple[Manager, Bundle]:
+    """Read a bundle (into `mgr`, or a fresh manager), checking format, version and checksum."""
+    path = os.fspath(path)
+    try:
+        with open(path) as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise PersistError(f"cannot read {path!r}: {exc.strerror}") from exc
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PersistError(
+            f"{path!r} is not a complete redax file (truncated or corrupt JSON at character "
+            f"{exc.pos} of {len(text)})"
+        ) from exc
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise PersistError(f"{path!r} is not a redax file (no 'format': 'redax' header)")
+    if doc.get("format_version") != FORMAT_VERSION:
+        raise PersistError(
+            f"{path!r} has format version {doc.get('format_version')!r}; this redax reads "
+            f"version {FORMAT_VERSION}"
+        )
+    checksum = doc.pop("checksum", None)
+    if checksum != _checksum(doc):
+        raise PersistError(f"{path!r} is corrupt: its checksum does not match its contents")
+    if kind is not None and doc.get("kind") != kind:
+        raise PersistError(f"{path!r} holds a {doc.get('kind')!r}, not a {kind!r}")
+    mgr = Manager() if mgr is None else mgr
+    variables = {n: space_from_dict(d) for n, d in doc["variables"].items()}
+    for n, s in variables.items():
+        mgr.register(n, s)
+    _declare_in_order(mgr, doc["order"])
+    with tempfile.TemporaryDirectory() as tmp:
+        dump = os.path.join(tmp, "bdd.json")
+        with open(dump, "w") as fh:
+            fh.write(str(doc["bdd"]))
+        try:
+            roots = mgr.load(dump)
+        except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
+            raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})") from exc
+    return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
+
+
+def _declare_in_order(mgr: Manager, order: list[str]) -> None:
+    """Declare the saved bits, in the saved order, before loading the BDD."""
+    from redax.bdd import split_bit
+
+    for b in order:
+        var, k = split_bit(b)
+        mgr.ensure_bits(var, k + 1)
+
+
+# ------------------------------------------------------------------------------------ interfaces
+def save_interface(path: str | os.PathLike, f: Interface, **extra: Any) -> None:
+    """Save one interface (with its `meta` and any `extra` metadata)."""
+    payload = {
+        "inputs": list(f.inputs),
+        "outputs": list(f.outputs),
+        "prec": f.prec,
+        "meta": _jsonable(f.meta),
+        "extra": _jsonable(extra),
+    }
+    write_bundle(path, f.mgr, Bundle("interface", {"pred": f.pred}, f.vars, payload))
+
+
+def load_interface(path: str | os.PathLike, mgr: Manager | None = None) -> Interface:
+    """Load an interface saved by `save_interface`."""
+    mgr, b = read_bundle(path, mgr, kind="interface")
+    p = b.payload
+    try:
+        ins = {n: b.variables[n] for n in p["inputs"]}
+        outs = {n: b.variables[n] for n in p["outputs"]}
+        return Interface(mgr, ins, outs, b.roots["pred"], bits=p["prec"], meta=p.get("meta"))
+    except KeyError as exc:
+        raise PersistError(f"{os.fspath(path)!r} lacks the interface field {exc}") from exc
+
+
+def _jsonable(obj: Any) -> Any:
+    """Metadata as plain JSON values (numbers, strings, lists, dicts); others as their repr."""
+    try:
+        return json.loads(json.dumps(obj))
+    except TypeError:
+        if isinstance(obj, Mapping):
+            return {str(k): _jsonable(v) for k, v in obj.items()}
+        if isinstance(obj, list | tuple):
+            return [_jsonable(v) for v in obj]
+        return repr(obj)
