@@ -86,6 +86,11 @@ class Space(ABC):
     def _index_of_code(self, code: np.ndarray, nbits: int) -> np.ndarray:
         return code
 
+    def code_of_index(self, idx: np.ndarray | int, nbits: int | None = None) -> np.ndarray:
+        """The code (bit-vector as an integer) of each element index."""
+        n = self.resolve_bits(nbits)
+        return self._code_of_index(np.asarray(idx, dtype=np.int64), n)
+
     def codes(self, values: np.ndarray | float, nbits: int | None = None, name: str = "value"
               ) -> np.ndarray:
         """The code (bit-vector as an integer) of each value."""
@@ -197,7 +202,9 @@ class _Interval(Space):
         if self.periodic:
             v = self._wrap(v)
         idx = np.floor(self._t(v, m)).astype(np.int64)
-        return idx % m if self.periodic else np.clip(idx, 0, m - 1)
+        # after wrapping v lies in [lb, ub]; v == ub (or t rounding up to m) only arises from
+        # values a rounding error below lb + k * period, which belong to the last cell
+        return np.clip(idx, 0, m - 1)
 
     def cell_bounds(self, idx, nbits=None):
         n = self.resolve_bits(nbits)
