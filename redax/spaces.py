@@ -182,7 +182,9 @@ class _Interval(Space):
         return (v - self.lb) / (self.ub - self.lb) * m
 
     def _wrap(self, v: np.ndarray) -> np.ndarray:
-        return self.lb + np.mod(v - self.lb, self.period)
+        """v moved into [lb, ub) by whole periods (a value rounding up to ub stays below it)."""
+        w = self.lb + np.mod(v - self.lb, self.period)
+        return np.where(w >= self.ub, np.nextafter(self.ub, self.lb), w)
 
     def _check_values(self, v: np.ndarray, name: str) -> None:
         if not np.all(np.isfinite(v)):
