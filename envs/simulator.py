@@ -63,8 +63,8 @@ def check_in_box(
     if np.any(outside):
         row, col = np.argwhere(outside)[0]
         raise EnvInputError(
-            f"{name}[{row}] has {names[col]}={arr[row, col]!r} outside "
-            f"[{low[col]!r}, {high[col]!r}]"
+            f"{name}[{row}] has {names[col]}={float(arr[row, col])!r} outside "
+            f"[{float(low[col])!r}, {float(high[col])!r}]"
         )
 
 
