@@ -32,6 +32,19 @@ from redax.ops import (
     shared_refinable,
 )
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+from redax.synthesis import (
+    CoarseningPre,
+    ControlPre,
+    DecompCPre,
+    GameResult,
+    IterationRecord,
+    MemorylessController,
+    ReachAvoidGame,
+    ReachGame,
+    SafetyGame,
+    downsample_with_progress,
+    greedy_quantization,
+)
 
 __version__ = "0.1.0"
 
@@ -42,4 +55,9 @@ __all__ = [
     "Space", "SpaceError", "SynthesisError", "UnknownVariableError", "coarsen", "compose", "ihide",
     "nonblock", "ohide", "parallel", "refine", "refine_all", "refines", "rename", "series",
     "shared_refinable",
+]
+__all__ += [
+    "CoarseningPre", "ControlPre", "DecompCPre", "GameResult", "IterationRecord",
+    "MemorylessController", "ReachAvoidGame", "ReachGame", "SafetyGame",
+    "downsample_with_progress", "greedy_quantization",
 ]
