@@ -41,6 +41,7 @@ CONTROL_BOUNDS = np.array([[-1.0, 1.0], [-1.0, 1.0]])
 PAD_HALF_WIDTH = lp.PAD_HALF_WIDTH
 DEFAULT_INITIAL = np.array([[-0.3, 0.3], [0.9, 1.2], [-0.1, 0.1], [-0.1, 0.1],
                             [-0.1, 0.1], [-0.1, 0.1]])
+_CACHED_SPACES = 4  # batch sizes whose pymunk space a LanderSimulator keeps
 _OBS_BOUNDS = np.array([[-2.5, 2.5], [-2.5, 2.5], [-10.0, 10.0], [-10.0, 10.0],
                         [-2 * np.pi, 2 * np.pi], [-10.0, 10.0]])
 
@@ -94,12 +95,21 @@ class LanderSimulator:
         self.state_bounds = REGION.copy()
         self.control_bounds = CONTROL_BOUNDS.copy()
         self._rng = np.random.default_rng(seed)
-        self._world: lp.LanderWorld | None = None
+        self._worlds: dict[int, lp.LanderWorld] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        state["_world"] = None  # the pymunk space is a cache, rebuilt on demand
+        state["_worlds"] = {}  # pymunk spaces are a cache, rebuilt on demand
         return state
+
+    def _world_for(self, n: int) -> lp.LanderWorld:
+        """A space of ``n`` bodies, reused across calls (bodies are reset from the states)."""
+        world = self._worlds.get(n)
+        if world is None:
+            if len(self._worlds) >= _CACHED_SPACES:
+                self._worlds.pop(next(iter(self._worlds)))
+            world = self._worlds[n] = lp.LanderWorld(n)
+        return world
 
     def step(self, states: np.ndarray, controls: np.ndarray, steps: int = 1) -> np.ndarray:
         """Advance ``(N, 6)`` states ``steps`` frames under constant ``(N, 2)`` actions."""
@@ -110,11 +120,10 @@ class LanderSimulator:
         n = x.shape[0]
         if n == 0:
             return x.copy()
-        if self._world is None or self._world.n != n:
-            self._world = lp.LanderWorld(n)
+        space = self._world_for(n)
         world = lp.obs_to_world(x)
         for _ in range(steps):
-            world = self._world.advance(world, u, self._dispersion(n))
+            world = space.advance(world, u, self._dispersion(n))
         return lp.world_to_obs(world)
 
     def _dispersion(self, n: int) -> np.ndarray | None:
@@ -165,8 +174,8 @@ class LunarLanderEnv(gym.Env):
     ``main_power`` (u1) and ``side_power`` (u2).
 
     Reward (Gymnasium's shaping): the change of ``-100 |(px, py)| - 100 |(vx, vy)|
-    - 100 |theta| + 10 * legs in contact``, minus ``0.3 u1 + 0.03 |u2|``; ``+100`` on success,
-    ``-100`` on a crash or leaving the region.
+    - 100 |theta| + 10 * legs in contact``, minus ``0.3 u1 + 0.03 |u2|``; the final step's
+    reward is instead ``+100`` on success and ``-100`` on a crash or leaving the region.
 
     In flight the environment and :class:`LanderSimulator` run the same arithmetic
     (:class:`envs.lander_physics.LanderWorld`), so their states agree to rounding.

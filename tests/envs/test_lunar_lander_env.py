@@ -26,6 +26,7 @@ def run(env: LunarLanderEnv, state, action, frames: int = 300):
 
 
 def test_check_env_emits_no_warnings() -> None:
+    assert isinstance(gym.make("envs:redax/LunarLander-v0").unwrapped, LunarLanderEnv)
     env = gym.make("redax/LunarLander-v0")
     assert env.spec is not None and env.spec.max_episode_steps == 1000
     with warnings.catch_warnings(record=True) as caught:

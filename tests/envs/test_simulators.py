@@ -169,3 +169,15 @@ def test_paper_controls_round_trip() -> None:
         paper_to_action(0.3, 0.0)
     with pytest.raises(EnvInputError, match="u2"):
         paper_to_action(0.0, 0.2)
+
+
+def test_lander_reuses_spaces_across_batch_sizes() -> None:
+    sim = LanderSimulator()
+    rng = np.random.default_rng(4)
+    x = rng.uniform(lp_region()[:, 0], lp_region()[:, 1], size=(7, 6))
+    u = rng.uniform(-1, 1, size=(7, 2))
+    first = sim.step(x, u, steps=4)
+    for n in (1, 3, 5, 2, 6, 7):
+        assert np.array_equal(sim.step(x[:n], u[:n], steps=4), first[:n])
+    assert sim.step(np.zeros((0, 6)), np.zeros((0, 2))).shape == (0, 6)
+    assert DubinsSimulator().step(np.zeros((0, 3)), np.zeros((0, 2))).shape == (0, 3)
