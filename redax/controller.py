@@ -227,19 +227,8 @@ class MemorylessController:
             raise ControllerError(f"the set depends on {sorted(extra)}, which are not state bits")
         order = sorted(self.state_bits, key=mgr.level_of)
         memo: dict[tuple[Node, int], np.ndarray] = {}
-
-        def table(u: Node, d: int) -> np.ndarray:
-            if u == mgr.true or u == mgr.false:
-                return np.full(1 << (n - d), u == mgr.true, dtype=bool)
-            key = (u, d)
-            got = memo.get(key)
-            if got is None:
-                b = order[d]
-                lo, hi = mgr.let({b: False}, u), mgr.let({b: True}, u)
-                got = memo[key] = np.concatenate([table(lo, d + 1), table(hi, d + 1)])
-            return got
-
-        flat = table(node, 0)
+        flat = _truth_table(mgr, node, 0, order, memo)
+        memo.clear()
         pos = {b: k for k, b in enumerate(order)}
         arr = flat.reshape((2,) * n) if n else flat.reshape(())
         arr = arr.transpose([pos[b] for b in self.state_bits]) if n else arr
@@ -249,3 +238,19 @@ class MemorylessController:
             codes = space._code_of_index(np.arange(space.ncells(p), dtype=np.int64), p)
             arr = np.take(arr, codes, axis=axis)
         return arr
+
+
+def _truth_table(mgr: Manager, u: Node, d: int, order: list[str],
+                 memo: dict[tuple[Node, int], np.ndarray]) -> np.ndarray:
+    """The truth table of `u` over `order[d:]` (first bit most significant), by cofactors."""
+    n = len(order)
+    if u == mgr.true or u == mgr.false:
+        return np.full(1 << (n - d), u == mgr.true, dtype=bool)
+    key = (u, d)
+    got = memo.get(key)
+    if got is None:
+        b = order[d]
+        lo = _truth_table(mgr, mgr.let({b: False}, u), d + 1, order, memo)
+        hi = _truth_table(mgr, mgr.let({b: True}, u), d + 1, order, memo)
+        got = memo[key] = np.concatenate([lo, hi])
+    return got
