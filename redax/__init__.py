@@ -1,5 +1,6 @@
 """redax: abstraction-based control synthesis with relational interfaces over BDDs."""
 
+from redax.abstraction import InterfaceSpec, abstract
 from redax.bdd import Manager
 from redax.errors import (
     BDDMemoryError,
@@ -17,6 +18,7 @@ from redax.errors import (
     UnknownVariableError,
 )
 from redax.interface import Interface
+from redax.interval import Interval
 from redax.ops import (
     coarsen,
     compose,
@@ -31,6 +33,8 @@ from redax.ops import (
     series,
     shared_refinable,
 )
+from redax.overapprox import Empirical, GrowthBound, SoundBox
+from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
     CoarseningPre,
@@ -55,6 +59,8 @@ __all__ = [
     "Space", "SpaceError", "SynthesisError", "UnknownVariableError", "coarsen", "compose", "ihide",
     "nonblock", "ohide", "parallel", "refine", "refine_all", "refines", "rename", "series",
     "shared_refinable",
+    "Empirical", "Exhaustive", "GrowthBound", "InterfaceSpec", "Interval", "RandomBoxes",
+    "ShiftedGrids", "SoundBox", "abstract",
 ]
 __all__ += [
     "CoarseningPre", "ControlPre", "DecompCPre", "GameResult", "IterationRecord",

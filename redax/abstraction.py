@@ -1,0 +1,372 @@
+"""Abstraction: sample a black-box system into a finite interface by shared refinement.
+
+A user names the interface (`InterfaceSpec`: inputs and outputs with spaces and bits, which
+simulator state or control each one is, the period in simulator steps), picks a sampler
+(`redax.samplers`) and an over-approximator (`redax.overapprox`) and calls `abstract`.
+
+Sample j is the interface `S_j = I_j & O_j`: `I_j` the input cells of the sample (an
+under-approximation of its box), `O_j` the output cells meeting its successor box (an
+over-approximation). States that are not inputs of the interface range over their whole domain
+and controls that are not inputs over all their given values, so a variable declared irrelevant
+is never silently unsound. A successor box leaving a bounded output space makes the sample
+empty: its inputs block unless another sample accepts them. For non-empty `O_j`,
+
+    refine_all(S_j) = (OR_j I_j) & AND_j (I_j => O_j),
+
+two balanced trees of BDD operations over memoized interval BDDs; the samples may overlap.
+Shared refinability fails exactly where the outputs of overlapping samples do not intersect,
+which is how an unsound over-approximation is caught (`NotRefinableError`, or those inputs
+block with `check=False`).
+
+The simulator is duck-typed (`System`): redax never imports the environments.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from redax.bdd import Manager
+from redax.errors import (
+    NotRefinableError,
+    SignatureMismatchError,
+    SpaceError,
+    UnknownVariableError,
+)
+from redax.interface import Interface
+from redax.merge import merge_table, merge_tree, table_fits
+from redax.overapprox import OverApproximator
+from redax.parallel import ExecutorChoice, run_tasks
+from redax.samplers import Axis
+from redax.spaces import DiscreteSet, EmbeddedGrid, Space
+
+VarSpec = Space | tuple[Space, int]
+"""A variable of an interface: a space with a fixed precision, or `(space, bits)`."""
+
+NEXT = "_next"
+
+
+class System(Protocol):
+    """What `abstract` needs of a simulator (`step` only for simulating over-approximators)."""
+
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    state_bounds: np.ndarray
+    control_bounds: np.ndarray
+    periodic: tuple[bool, ...]
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int = 1) -> np.ndarray: ...
+
+
+class Sampler(Protocol):
+    label: str
+
+    def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+@dataclass(frozen=True)
+class InterfaceSpec:
+    """The interface to build from a system.
+
+    inputs / outputs: variable name -> `(space, bits)` (or a space of fixed precision).
+        Inputs are states (covers) or controls (`EmbeddedGrid` / `DiscreteSet` points).
+    state_map: variable name -> simulator state or control name. By default an input is the
+        state or control of its own name and an output `x_next` is state `x`.
+    period: simulator steps per interface step (zero-order hold of the controls).
+    hidden_states: domain (lo, hi) of the states that are not inputs (default: the simulator's
+        `state_bounds`); every sample covers all of it.
+    hidden_controls: the values of each control that is not an input; every sample covers all.
+    to_controls: maps the control values by name ({name: (N,) array}, inputs and hidden) to
+        the simulator's (N, m) controls; by default each name is a simulator control.
+    """
+
+    inputs: Mapping[str, VarSpec]
+    outputs: Mapping[str, VarSpec]
+    state_map: Mapping[str, str] = field(default_factory=dict)
+    period: int = 1
+    hidden_states: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    hidden_controls: Mapping[str, Sequence[float]] = field(default_factory=dict)
+    to_controls: Callable[[Mapping[str, np.ndarray]], np.ndarray] | None = None
+
+    def axes(self, which: str = "inputs") -> list[Axis]:
+        """The variables with their spaces and precisions."""
+        out = []
+        for name, var in getattr(self, which).items():
+            space, bits = var if isinstance(var, tuple) else (var, None)
+            out.append(Axis(name, space, space.resolve_bits(bits)))
+        return out
+
+    def source(self, name: str) -> str:
+        """The simulator state or control that variable `name` is."""
+        if name in self.state_map:
+            return self.state_map[name]
+        if name in self.outputs and name.endswith(NEXT):
+            return name[: -len(NEXT)]
+        return name
+
+
+@dataclass
+class Samples:
+    """Sampled input-output boxes as index ranges at the interface's precision.
+
+    `in_lo, in_hi` (N, n_in): the input cells of each sample; `out_lo, out_hi` (N, n_out): the
+    output cells meeting its successor box (cyclic on periodic covers: `hi` may pass the last
+    cell and wrap); `ok` (N,): False where the successor box left the output space.
+    """
+
+    spec: InterfaceSpec
+    in_lo: np.ndarray
+    in_hi: np.ndarray
+    out_lo: np.ndarray
+    out_hi: np.ndarray
+    ok: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.ok)
+
+
+# ------------------------------------------------------------------------------ geometry
+def _is_points(space: Space) -> bool:
+    return isinstance(space, EmbeddedGrid | DiscreteSet)
+
+
+def cell_box(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The closed box covered by cells `lo..hi` (unwrapped past the end of periodic covers)."""
+    return space.cell_bounds(lo, bits)[0], space.cell_bounds(hi, bits)[1]
+
+
+def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
+                   pad: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vectorized over-approximation: the cells meeting each box `[lo, hi]`, widened by `pad`
+    cell widths against rounding. Returns (first, last, ok); `ok` is False where a box is not
+    finite or leaves a bounded space. Periodic covers give cyclic ranges with 0 <= first < m."""
+    if _is_points(space) or not hasattr(space, "period"):
+        raise SpaceError(f"outputs must live on covers of an interval, not {space!r}")
+    m = space.ncells(bits)
+    scale = m / space.period
+    ok = np.isfinite(lo) & np.isfinite(hi) & (lo <= hi)
+    lo, hi = np.where(ok, lo, space.lb), np.where(ok, hi, space.lb)
+    eps = pad / scale
+    if space.periodic:
+        a = np.mod(lo - eps - space.lb, space.period) * scale
+        first = np.floor(a).astype(np.int64)
+        last = np.floor(a + (hi - lo + 2 * eps) * scale).astype(np.int64)
+        shift = (first // m) * m
+        first, last = first - shift, last - shift
+        full = last - first + 1 >= m
+        return np.where(full, 0, first), np.where(full, m - 1, last), ok
+    ok &= (lo >= space.lb) & (hi <= space.ub)
+    a = (np.maximum(lo - eps, space.lb) - space.lb) * scale
+    b = (np.minimum(hi + eps, space.ub) - space.lb) * scale
+    first = np.clip(np.floor(a).astype(np.int64), 0, m - 1)
+    last = np.clip(np.floor(b).astype(np.int64), 0, m - 1)
+    return first, last, ok
+
+
+# ------------------------------------------------------------------------------ sampling
+def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
+    """Check the spec against the system; where each variable's values come from."""
+    states, controls = list(system.state_names), list(system.control_names)
+    if int(spec.period) != spec.period or spec.period < 1:
+        raise SpaceError(f"the period must be a positive number of steps, got {spec.period}")
+    both = set(spec.inputs) & set(spec.outputs)
+    if both:
+        raise SignatureMismatchError(f"variables {sorted(both)} are both inputs and outputs")
+    in_states, in_controls = {}, []
+    for a in spec.axes("inputs"):
+        src = spec.source(a.name)
+        if src in states and not _is_points(a.space):
+            in_states[states.index(src)] = a
+        elif _is_points(a.space):
+            if spec.to_controls is None and src not in controls:
+                raise UnknownVariableError(
+                    f"input {a.name!r} is a control of points but {src!r} is not a control of "
+                    f"the system (controls {controls}); map it or give to_controls")
+            in_controls.append(a)
+        else:
+            raise UnknownVariableError(
+                f"input {a.name!r} maps to {src!r}, which is not a state of the system "
+                f"(states {states})")
+    outs = []
+    for a in spec.axes("outputs"):
+        src = spec.source(a.name)
+        if src not in states:
+            raise UnknownVariableError(
+                f"output {a.name!r} maps to {src!r}, which is not a state (states {states})")
+        outs.append((a, states.index(src)))
+    hidden = dict(spec.hidden_controls)
+    named = {spec.source(a.name) if spec.to_controls is None else a.name for a in in_controls}
+    if spec.to_controls is None:
+        missing = [c for c in controls if c not in named and c not in hidden]
+        if missing:
+            raise SignatureMismatchError(
+                f"controls {missing} are neither inputs nor hidden controls; give their values "
+                f"in hidden_controls so that every sample covers them")
+    bounds = np.array(system.state_bounds, dtype=float)
+    for name, (lo, hi) in spec.hidden_states.items():
+        if name not in states:
+            raise UnknownVariableError(f"hidden state {name!r} is not a state ({states})")
+        bounds[states.index(name)] = (lo, hi)
+    return {"in_states": in_states, "in_controls": in_controls, "outs": outs,
+            "hidden": hidden, "bounds": bounds, "controls": controls}
+
+
+def _control_rows(spec: InterfaceSpec, plan: dict, axes: list[Axis], lo: np.ndarray
+                  ) -> tuple[np.ndarray, int]:
+    """Simulator controls (N * C, m) of every sample and hidden-control combination."""
+    n = len(lo)
+    combos = list(itertools.product(*plan["hidden"].values())) or [()]
+    values: dict[str, np.ndarray] = {}
+    for a in plan["in_controls"]:
+        v = axes.index(a)
+        points = a.space.cell_bounds(lo[:, v], a.bits)[0]
+        values[a.name] = np.repeat(points, len(combos))
+    for k, name in enumerate(plan["hidden"]):
+        values[name] = np.tile(np.array([c[k] for c in combos], dtype=float), n)
+    if spec.to_controls is not None:
+        u = np.asarray(spec.to_controls(values), dtype=float).reshape(n * len(combos), -1)
+    else:
+        u = np.zeros((n * len(combos), len(plan["controls"])))
+        for a in plan["in_controls"]:
+            u[:, plan["controls"].index(spec.source(a.name))] = values[a.name]
+        for name in plan["hidden"]:
+            u[:, plan["controls"].index(name)] = values[name]
+    return u, len(combos)
+
+
+def _successor_task(overapprox: OverApproximator, system: System, lo: np.ndarray,
+                    hi: np.ndarray, u: np.ndarray, period: int, seed: int, cols: list[int]
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
+    return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
+
+
+def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
+           overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
+           chunk_size: int = 4096, seed: int = 0, progress: bool = False) -> Samples:
+    """Draw the samples of `spec` and over-approximate their successors (no BDD work).
+
+    Chunks of `chunk_size` samples go to the executor; chunk c draws its random numbers from
+    `SeedSequence([seed, c])`, so the result does not depend on the executor.
+    """
+    plan = _resolve(spec, system)
+    axes = spec.axes("inputs")
+    in_lo, in_hi = sampler.ranges(axes)
+    n, d = len(in_lo), len(system.state_names)
+    lo = np.repeat(plan["bounds"][None, :, 0], n, axis=0)
+    hi = np.repeat(plan["bounds"][None, :, 1], n, axis=0)
+    for i, a in plan["in_states"].items():
+        v = axes.index(a)
+        lo[:, i], hi[:, i] = cell_box(a.space, a.bits, in_lo[:, v], in_hi[:, v])
+    u, ncombo = _control_rows(spec, plan, axes, in_lo)
+    lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
+    cols = [i for _, i in plan["outs"]]
+    rows = chunk_size * ncombo
+    tasks = [(overapprox, system, lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
+              int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
+             for c, s in enumerate(range(0, len(lo), rows))]
+    per_box = overapprox.points_per_box(d) if hasattr(overapprox, "points_per_box") else 1
+    points = len(lo) * per_box
+    large = hasattr(overapprox, "points_per_box") and points >= 200_000
+    results = run_tasks(_successor_task, tasks, executor, large=large, progress=progress)
+    k = len(cols)
+    ylo = np.concatenate([r[0] for r in results]) if results else np.zeros((0, k))
+    yhi = np.concatenate([r[1] for r in results]) if results else np.zeros((0, k))
+    ylo = ylo.reshape(n, ncombo, k).min(axis=1)  # cover every hidden-control combination
+    yhi = yhi.reshape(n, ncombo, k).max(axis=1)
+    out_lo = np.empty((n, k), np.int64)
+    out_hi = np.empty((n, k), np.int64)
+    ok = np.ones(n, dtype=bool)
+    for w, (a, _) in enumerate(plan["outs"]):
+        out_lo[:, w], out_hi[:, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w], yhi[:, w])
+        ok &= okw
+    meta = {"sampler": repr(sampler), "overapprox": overapprox.label,
+            "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
+            "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
+            "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
+    return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
+
+
+# ------------------------------------------------------------------------------ BDD building
+def declare_interleaved(mgr: Manager, specs: Sequence[InterfaceSpec]) -> None:
+    """Register the variables of `specs` and declare, for each output, its bits interleaved
+    with those of the inputs that are the same state (x_0, x_next_0, x_1, ...), the order that
+    relational products want. Names already declared are left as they are; call this once
+    with all the interfaces of a system before building them."""
+    variables: dict[str, Axis] = {}
+    for spec in specs:
+        for a in (*spec.axes("inputs"), *spec.axes("outputs")):
+            mgr.register(a.name, a.space)
+            variables[a.name] = a
+    for spec in specs:
+        for out in spec.axes("outputs"):
+            names = [a.name for s in specs for a in s.axes("inputs")
+                     if s.source(a.name) == spec.source(out.name)]
+            names = list(dict.fromkeys(names)) + [out.name]
+            if all(mgr.declared_bits(x) == 0 for x in names):
+                mgr.declare(*names, bits=max(variables[x].bits for x in names))
+
+
+def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "auto"
+          ) -> Interface:
+    """The shared refinement of the samples as an interface (see the module docstring).
+
+    `method`: "table" (numpy over the fine input cells, then one BDD), "tree" (balanced trees
+    of BDD operations), or "auto" (the table where the input grid is small enough).
+    """
+    spec = samples.spec
+    declare_interleaved(mgr, [spec])
+    ins, outs = spec.axes("inputs"), spec.axes("outputs")
+    keep = samples.ok
+    parts = (samples.in_lo[keep], samples.in_hi[keep], samples.out_lo[keep],
+             samples.out_hi[keep])
+    if method == "auto":
+        method = "table" if table_fits(ins, outs, parts[2], parts[3]) else "tree"
+    if method == "table":
+        if not table_fits(ins, outs, parts[2], parts[3]):
+            raise SpaceError("the table method needs at most 24 input bits and periodic output "
+                             "ranges shorter than half a turn; use method='tree'")
+        pred, conflict = merge_table(mgr, ins, outs, *parts)
+    elif method == "tree":
+        pred, conflict = merge_tree(mgr, ins, outs, *parts)
+    else:
+        raise SpaceError(f"unknown merge method {method!r}: use 'auto', 'table' or 'tree'")
+    bits = {a.name: a.bits for a in (*ins, *outs)}
+    iface = Interface(mgr, {a.name: a.space for a in ins}, {a.name: a.space for a in outs},
+                      pred, bits, meta={**samples.meta, "merge": method})
+    if conflict:
+        if check:
+            raise NotRefinableError(
+                f"samples of {sorted(spec.outputs)} are not shared refinable: overlapping input "
+                f"boxes have disjoint successor boxes (the over-approximation "
+                f"{samples.meta.get('overapprox')} is not sound there); check=False makes "
+                f"those inputs block")
+        iface.meta["conflicting_inputs"] = True
+    return iface
+
+
+def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler,
+             overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
+             chunk_size: int = 4096, seed: int = 0, check: bool = True,
+             method: str = "auto", progress: bool = False) -> Interface:
+    """Sample `system` as `spec` says and merge the samples by shared refinement.
+
+    `meta` of the result records the sampler, the over-approximator, whether it is `sound`, and
+    the sample counts. Refining the result with more samples (`|`) only moves it up the
+    refinement order (anytime).
+    """
+    s = sample(spec, system, sampler, overapprox, executor=executor, chunk_size=chunk_size,
+               seed=seed, progress=progress)
+    return build(mgr, s, check=check, method=method)
+
+
+def input_cells(spec: InterfaceSpec) -> int:
+    """Number of cells of the input grid of `spec`: prod(ncells)."""
+    return math.prod(a.ncells for a in spec.axes("inputs"))

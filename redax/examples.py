@@ -1,0 +1,75 @@
+"""Ready-made abstraction set-ups of the paper's examples (pure math: numpy and redax.interval).
+
+Dubins vehicle (paper, section 2), state (px, py, theta) on [-2, 2]^2 x [-pi, pi) with theta
+periodic, controls v in {0.25, 0.5}, omega in {-1.5, 0, 1.5}, L = 1.4:
+
+    px+ = px + v cos(theta),   py+ = py + v sin(theta),   theta+ = theta + (v / L) sin(omega).
+
+`DubinsModel` is these dynamics behind the simulator protocol, `dubins_box` their sound interval
+enclosure, and `dubins_specs` the paper's decomposed interfaces F_x, F_y, F_theta. Any system
+with the same state and control names (e.g. the Dubins simulator of the environments) can stand
+in for `DubinsModel`: a `SoundBox` reads only its names and bounds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from redax.abstraction import InterfaceSpec
+from redax.interval import Interval, cos, sin, stack
+from redax.spaces import DynamicCover, EmbeddedGrid
+
+DUBINS_LENGTH = 1.4
+DUBINS_V = (0.25, 0.5)
+DUBINS_OMEGA = (-1.5, 0.0, 1.5)
+
+
+class DubinsModel:
+    """The Dubins dynamics as a batched simulator (theta wrapped into [-pi, pi))."""
+
+    state_names = ("px", "py", "theta")
+    control_names = ("v", "omega")
+    periodic = (False, False, True)
+
+    def __init__(self, length: float = DUBINS_LENGTH) -> None:
+        self.length = float(length)
+        self.state_bounds = np.array([[-2.0, 2.0], [-2.0, 2.0], [-np.pi, np.pi]])
+        self.control_bounds = np.array([[0.0, 0.5], [-1.5, 1.5]])
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int = 1) -> np.ndarray:
+        """`steps` applications of the dynamics to (N, 3) states under (N, 2) controls."""
+        x = np.array(states, dtype=float)
+        v, w = controls[:, 0], controls[:, 1]
+        for _ in range(steps):
+            th = x[:, 2]
+            x = np.stack([x[:, 0] + v * np.cos(th), x[:, 1] + v * np.sin(th),
+                          th + v / self.length * np.sin(w)], axis=1)
+        x[:, 2] = np.mod(x[:, 2] + np.pi, 2 * np.pi) - np.pi
+        return x
+
+
+def dubins_box(x: Interval, u: np.ndarray, length: float = DUBINS_LENGTH) -> Interval:
+    """Sound enclosure of one Dubins step of the boxes `x` (N, 3) under controls `u` (N, 2);
+    theta+ is left unwrapped."""
+    px, py, th = x[:, 0], x[:, 1], x[:, 2]
+    v, w = u[:, 0], u[:, 1]
+    turn = Interval(v) * sin(w) * (1.0 / length)
+    return stack([px + Interval(v) * cos(th), py + Interval(v) * sin(th), th + turn], axis=1)
+
+
+def dubins_specs(bits: int = 7) -> list[InterfaceSpec]:
+    """The paper's F_x: (px, theta, v) -> px_next, F_y: (py, theta, v) -> py_next and
+    F_theta: (theta, v, omega) -> theta_next, with `bits` bits per state."""
+    pos = DynamicCover(-2.0, 2.0)
+    ang = DynamicCover(-np.pi, np.pi, periodic=True)
+    v = EmbeddedGrid(2, *DUBINS_V)
+    w = EmbeddedGrid(3, DUBINS_OMEGA[0], DUBINS_OMEGA[-1])
+    omega = {"omega": DUBINS_OMEGA}
+    return [
+        InterfaceSpec(inputs={"px": (pos, bits), "theta": (ang, bits), "v": v},
+                      outputs={"px_next": (pos, bits)}, hidden_controls=omega),
+        InterfaceSpec(inputs={"py": (pos, bits), "theta": (ang, bits), "v": v},
+                      outputs={"py_next": (pos, bits)}, hidden_controls=omega),
+        InterfaceSpec(inputs={"theta": (ang, bits), "v": v, "omega": w},
+                      outputs={"theta_next": (ang, bits)}),
+    ]

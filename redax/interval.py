@@ -1,0 +1,152 @@
+"""Interval arithmetic on numpy arrays of lower and upper bounds, rounded outward.
+
+An `Interval(lo, hi)` holds the elementwise boxes `[lo, hi]` of arrays of one shape. Every
+operation returns an enclosure of the image: `x in X, y in Y => x op y in X op Y`, `sin(x) in
+sin(X)`. Results are widened by one ulp per operation (`np.nextafter`) so that floating-point
+rounding never makes an enclosure too small; sin and cos are widened by a few ulps more (libm is
+not correctly rounded). Scalars and point arrays mix in as degenerate intervals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from redax.errors import SpaceError
+
+ArrayLike = np.ndarray | float
+_TRIG_PAD = 4 * np.finfo(float).eps
+
+
+def _down(x: np.ndarray) -> np.ndarray:
+    return np.nextafter(x, -np.inf)
+
+
+def _up(x: np.ndarray) -> np.ndarray:
+    return np.nextafter(x, np.inf)
+
+
+class Interval:
+    """Elementwise closed intervals `[lo, hi]` of numpy arrays (broadcasting like numpy)."""
+
+    __slots__ = ("lo", "hi")
+    __array_priority__ = 1000  # so that `ndarray + Interval` defers to Interval.__radd__
+
+    def __init__(self, lo: ArrayLike, hi: ArrayLike | None = None) -> None:
+        lo = np.asarray(lo, dtype=float)
+        hi = lo if hi is None else np.asarray(hi, dtype=float)
+        if np.any(lo > hi):
+            raise SpaceError("an interval needs lo <= hi elementwise")
+        self.lo, self.hi = np.broadcast_arrays(lo, hi)
+
+    @staticmethod
+    def of(x: Interval | ArrayLike) -> Interval:
+        """`x` as an interval (points become degenerate intervals)."""
+        return x if isinstance(x, Interval) else Interval(x)
+
+    # ------------------------------------------------------------------ arithmetic
+    def __add__(self, other: Interval | ArrayLike) -> Interval:
+        o = Interval.of(other)
+        return Interval(_down(self.lo + o.lo), _up(self.hi + o.hi))
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Interval:
+        return Interval(-self.hi, -self.lo)
+
+    def __sub__(self, other: Interval | ArrayLike) -> Interval:
+        return self + (-Interval.of(other))
+
+    def __rsub__(self, other: ArrayLike) -> Interval:
+        return Interval.of(other) + (-self)
+
+    def __mul__(self, other: Interval | ArrayLike) -> Interval:
+        o = Interval.of(other)
+        p = np.stack([self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi])
+        return Interval(_down(p.min(axis=0)), _up(p.max(axis=0)))
+
+    __rmul__ = __mul__
+
+    def __getitem__(self, key: object) -> Interval:
+        """Select elements as numpy does, e.g. `x[:, 0]` is the first column of a batch."""
+        return Interval(self.lo[key], self.hi[key])
+
+    # ------------------------------------------------------------------ set operations
+    def hull(self, other: Interval) -> Interval:
+        """The smallest interval containing both."""
+        return Interval(np.minimum(self.lo, other.lo), np.maximum(self.hi, other.hi))
+
+    def contains(self, x: ArrayLike) -> np.ndarray:
+        """Elementwise `lo <= x <= hi`."""
+        x = np.asarray(x, dtype=float)
+        return (self.lo <= x) & (x <= self.hi)
+
+    @property
+    def width(self) -> np.ndarray:
+        return self.hi - self.lo
+
+    @property
+    def mid(self) -> np.ndarray:
+        return 0.5 * (self.lo + self.hi)
+
+    def __repr__(self) -> str:
+        return f"Interval(lo={self.lo!r}, hi={self.hi!r})"
+
+
+def stack(parts: list[Interval], axis: int = -1) -> Interval:
+    """Stack intervals along a new axis, like `np.stack`."""
+    return Interval(np.stack([p.lo for p in parts], axis), np.stack([p.hi for p in parts], axis))
+
+
+def _has_point(x: Interval, phase: float, period: float = 2 * np.pi) -> np.ndarray:
+    """Whether `[lo, hi]` contains a point `phase + k * period` for an integer k."""
+    k = np.ceil((x.lo - phase) / period)
+    return phase + k * period <= x.hi
+
+
+def _periodic_extrema(x: Interval, f: Callable[[np.ndarray], np.ndarray], argmax: float,
+                      argmin: float) -> Interval:
+    a, b = f(x.lo), f(x.hi)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    hi = np.where(_has_point(x, argmax), 1.0, hi)
+    lo = np.where(_has_point(x, argmin), -1.0, lo)
+    full = x.width >= 2 * np.pi
+    lo = np.where(full, -1.0, lo - _TRIG_PAD)
+    hi = np.where(full, 1.0, hi + _TRIG_PAD)
+    return Interval(np.maximum(lo, -1.0), np.minimum(hi, 1.0))
+
+
+def sin(x: Interval | ArrayLike) -> Interval:
+    """Enclosure of `sin` over each interval: endpoint values, 1 at pi/2 + 2k pi, -1 at -pi/2."""
+    return _periodic_extrema(Interval.of(x), np.sin, np.pi / 2, -np.pi / 2)
+
+
+def cos(x: Interval | ArrayLike) -> Interval:
+    """Enclosure of `cos` over each interval: endpoint values, 1 at 2k pi, -1 at pi + 2k pi."""
+    return _periodic_extrema(Interval.of(x), np.cos, 0.0, np.pi)
+
+
+def monotone(f: Callable[[np.ndarray], np.ndarray], x: Interval | ArrayLike,
+             increasing: bool = True, ulps: int = 4) -> Interval:
+    """Enclosure of a monotone function: `[f(lo), f(hi)]` (swapped when decreasing), widened
+    by `ulps` units in the last place for the rounding of `f`."""
+    x = Interval.of(x)
+    a, b = np.asarray(f(x.lo), dtype=float), np.asarray(f(x.hi), dtype=float)
+    lo, hi = (a, b) if increasing else (b, a)
+    pad = ulps * np.finfo(float).eps
+    return Interval(lo - pad * np.abs(lo), hi + pad * np.abs(hi))
+
+
+def wrap(x: Interval | ArrayLike, lb: float, ub: float) -> Interval:
+    """Shift each interval by a multiple of the period `ub - lb` so that its lower end lies in
+    `[lb, ub)`; the upper end may exceed `ub` (a box across the wrap point). Intervals at least a
+    period wide become `[lb, ub]`."""
+    x = Interval.of(x)
+    if not lb < ub:
+        raise SpaceError(f"wrap needs lb < ub, got [{lb}, {ub}]")
+    period = ub - lb
+    shift = np.floor((x.lo - lb) / period) * period
+    lo, hi = x.lo - shift, x.hi - shift
+    full = x.width >= period
+    return Interval(np.where(full, lb, lo), np.where(full, ub, hi))

@@ -1,0 +1,217 @@
+"""Merging sampled boxes into one BDD: the shared refinement of many samples, fast.
+
+Sample j is `S_j = I_j & O_j` with `I_j` a product of input index ranges and `O_j` a non-empty
+product of output index ranges. Their shared refinement is
+
+    refine_all(S_j) = (OR_j I_j) & AND_j (I_j => O_j).
+
+- `merge_tree` builds it with two balanced trees of BDD operations over memoized range BDDs.
+- `merge_table` computes, per fine input cell, the intersection of the output ranges of the
+  samples that cover it in numpy (`np.maximum.at` / `np.minimum.at`), then builds the BDD from
+  that table bottom-up by Shannon expansion over the input bits in level order, one `ite` per
+  distinct sub-table (a multi-terminal diagram whose leaves are output range BDDs).
+
+Both give the same BDD (BDDs are canonical). A fine cell whose covering samples have disjoint
+output ranges (shared refinability fails: an unsound over-approximation) blocks; both report
+whether that happened.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from redax.bdd import Manager, Node
+from redax.samplers import Axis
+
+MAX_TABLE_BITS = 24
+_BIG = np.int64(1) << 40
+
+
+def _split(lo: int, hi: int, m: int) -> list[tuple[int, int]]:
+    return [(lo, hi)] if hi < m else [(lo, m - 1), (0, hi - m)]
+
+
+def balanced(items: list[Node], op: Callable[[Node, Node], Node], unit: Node) -> Node:
+    """Fold an associative operation as a balanced tree."""
+    if not items:
+        return unit
+    while len(items) > 1:
+        nxt = [op(items[k], items[k + 1]) for k in range(0, len(items) - 1, 2)]
+        if len(items) % 2:
+            nxt.append(items[-1])
+        items = nxt
+    return items[0]
+
+
+class RangeBDDs:
+    """Memoized BDDs of index ranges `lo..hi` (cyclic on periodic covers) of one variable."""
+
+    def __init__(self, mgr: Manager, axis: Axis) -> None:
+        self.mgr, self.axis = mgr, axis
+        self.bits = mgr.bits(axis.name, axis.bits)
+        self.memo: dict[tuple[int, int], Node] = {}
+
+    def __call__(self, lo: int, hi: int) -> Node:
+        key = (lo, hi)
+        node = self.memo.get(key)
+        if node is None:
+            a = self.axis
+            node = a.space._ranges_bdd(self.mgr, self.bits, _split(lo, hi, a.ncells))
+            self.memo[key] = node
+        return node
+
+
+def product_bdds(mgr: Manager, axes: Sequence[Axis], lo: np.ndarray, hi: np.ndarray
+                 ) -> list[Node]:
+    """Per row, the conjunction over the variables of its range BDDs (memoized per row)."""
+    if not axes:
+        return [mgr.true] * len(lo)
+    rows, inverse = np.unique(np.concatenate([lo, hi], axis=1), axis=0, return_inverse=True)
+    k = len(axes)
+    ranges = [RangeBDDs(mgr, a) for a in axes]
+    distinct = []
+    for row in rows.tolist():
+        node = mgr.true
+        for v in range(k):
+            node = node & ranges[v](row[v], row[k + v])
+        distinct.append(node)
+    return [distinct[i] for i in inverse.reshape(-1)]
+
+
+def merge_tree(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: np.ndarray,
+               in_hi: np.ndarray, out_lo: np.ndarray, out_hi: np.ndarray
+               ) -> tuple[Node, bool]:
+    """`(OR I_j) & AND (I_j => O_j)` by balanced trees; also whether some accepted input has
+    no output left (a shared refinability violation, where the result blocks)."""
+    i_nodes = product_bdds(mgr, ins, in_lo, in_hi)
+    o_nodes = product_bdds(mgr, outs, out_lo, out_hi)
+    accepted = balanced(list(i_nodes), lambda x, y: x | y, mgr.false)
+    implied = balanced([~i | o for i, o in zip(i_nodes, o_nodes, strict=True)],
+                       lambda x, y: x & y, mgr.true)
+    pred = accepted & implied
+    obits = mgr.bits_of([a.name for a in outs])
+    gap = accepted & ~mgr.exist(obits, pred) if obits else mgr.false
+    return pred, gap != mgr.false
+
+
+def table_fits(ins: Sequence[Axis], outs: Sequence[Axis], out_lo: np.ndarray,
+               out_hi: np.ndarray) -> bool:
+    """Whether `merge_table` applies: a small enough input code space, and periodic output
+    ranges either full or shorter than half a turn (their intersections are then ranges)."""
+    if sum(a.bits for a in ins) > MAX_TABLE_BITS:
+        return False
+    for w, a in enumerate(outs):
+        if a.periodic:
+            span = out_hi[:, w] - out_lo[:, w] + 1
+            if np.any((span < a.ncells) & (2 * span >= a.ncells)):
+                return False
+    return True
+
+
+def _cover(ins: Sequence[Axis], in_lo: np.ndarray, in_hi: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """All (sample, fine cell) pairs: sample ids and flat cell indices (C order over ins)."""
+    n = len(in_lo)
+    m = np.array([a.ncells for a in ins], dtype=np.int64)
+    length = in_hi - in_lo + 1
+    count = np.prod(length, axis=1) if len(ins) else np.ones(n, np.int64)
+    sid = np.repeat(np.arange(n), count)
+    r = np.arange(len(sid), dtype=np.int64) - np.repeat(np.cumsum(count) - count, count)
+    flat = np.zeros(len(sid), dtype=np.int64)
+    stride = 1
+    for v in range(len(ins) - 1, -1, -1):
+        lv = length[sid, v]
+        digit = r % lv
+        r //= lv
+        flat += ((in_lo[sid, v] + digit) % m[v]) * stride
+        stride *= int(m[v])
+    return sid, flat
+
+
+def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+               ncells: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per fine cell, the intersection of the output ranges of the samples covering it."""
+    lo_s, hi_s = lo[sid], hi[sid]
+    if axis.periodic:
+        m = axis.ncells
+        full = hi_s - lo_s + 1 >= m
+        ref = np.zeros(ncells, dtype=np.int64)
+        ref[flat[~full]] = lo_s[~full]
+        shift = np.round((lo_s - ref[flat]) / m).astype(np.int64) * m
+        lo_s = np.where(full, -_BIG, lo_s - shift)
+        hi_s = np.where(full, _BIG, hi_s - shift)
+    out_lo = np.full(ncells, -_BIG)
+    out_hi = np.full(ncells, _BIG)
+    np.maximum.at(out_lo, flat, lo_s)
+    np.minimum.at(out_hi, flat, hi_s)
+    if axis.periodic:
+        m = axis.ncells
+        full = out_lo == -_BIG
+        shift = (out_lo // m) * m
+        out_lo, out_hi = out_lo - shift, out_hi - shift
+        full |= out_hi - out_lo + 1 >= m
+        out_lo, out_hi = np.where(full, 0, out_lo), np.where(full, m - 1, out_hi)
+    return out_lo, out_hi
+
+
+def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[np.ndarray,
+                                                                                list[str]]:
+    """Re-index a table over cell indices (C order over ins) by input codes, bits in level
+    order; unused codes get leaf 0."""
+    shape = [a.ncells for a in ins]
+    t = np.pad(table.reshape(shape), [(0, 1)] * len(ins))  # a slab of zeros for unused codes
+    gather = []
+    for a in ins:
+        codes = np.arange(1 << a.bits, dtype=np.int64)
+        idx = np.asarray(a.space._index_of_code(codes, a.bits), dtype=np.int64)
+        gather.append(np.where((idx >= 0) & (idx < a.ncells), idx, a.ncells))
+    t = t[np.ix_(*gather)] if ins else t
+    bits = [b for a in ins for b in mgr.bits(a.name, a.bits)]
+    order = sorted(range(len(bits)), key=lambda k: mgr.level_of(bits[k]))
+    t = t.reshape((2,) * len(bits)).transpose(order).reshape(-1)
+    return t, [bits[k] for k in order]
+
+
+def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: np.ndarray,
+                in_hi: np.ndarray, out_lo: np.ndarray, out_hi: np.ndarray
+                ) -> tuple[Node, bool]:
+    """The same BDD as `merge_tree`, through a table over the fine input cells."""
+    ncells = math.prod(a.ncells for a in ins)
+    sid, flat = _cover(ins, in_lo, in_hi)
+    covered = np.zeros(ncells, dtype=bool)
+    covered[flat] = True
+    cols = [_intersect(a, sid, flat, out_lo[:, w], out_hi[:, w], ncells)
+            for w, a in enumerate(outs)]
+    empty = np.zeros(ncells, dtype=bool)
+    for lo, hi in cols:
+        empty |= lo > hi
+    live = covered & ~empty
+    leaves = np.zeros(ncells, dtype=np.int64)
+    nodes = [mgr.false]
+    if live.any():
+        rows = np.stack([x[live] for pair in cols for x in pair], axis=1)
+        distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
+        leaves[live] = inverse.reshape(-1) + 1
+        ranges = [RangeBDDs(mgr, a) for a in outs]
+        k = len(outs)
+        for row in distinct.tolist():
+            node = mgr.true
+            for w in range(k):
+                node = node & ranges[w](row[2 * w], row[2 * w + 1])
+            nodes.append(node)
+    table, bits = _code_order(mgr, ins, leaves)
+    ite = mgr.raw.ite  # the hot loop: one call per distinct sub-table
+    for bit in reversed(bits):  # Shannon expansion on the deepest remaining bit
+        pairs = table.reshape(-1, 2)
+        key = pairs[:, 0] * len(nodes) + pairs[:, 1]
+        uniq, inverse = np.unique(key, return_inverse=True)
+        var = mgr.var(bit)
+        nxt = []
+        for low, high in zip((uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist(),
+                             strict=True):
+            nxt.append(nodes[low] if low == high else ite(var, nodes[high], nodes[low]))
+        nodes, table = nxt, inverse.reshape(-1)
+    return nodes[int(table[0])], bool((covered & empty).any())
