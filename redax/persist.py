@@ -197,3 +197,40 @@ def _jsonable(obj: Any) -> Any:
         if isinstance(obj, list | tuple):
             return [_jsonable(v) for v in obj]
         return repr(obj)
+
+
+# ------------------------------------------------------------------------------------ controllers
+def save_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> None:
+    """Save a `MemorylessController`: its allowed pairs, its basins, spaces and precisions, plus
+    `extra` metadata (how the abstraction was made, the game, the environment it is for)."""
+    roots = {"allowed": controller.allowed}
+    roots.update({f"level_{k}": z for k, z in enumerate(controller.levels)})
+    payload = {
+        "states": list(controller.states),
+        "controls": list(controller.controls),
+        "prec": controller.prec,
+        "levels": len(controller.levels),
+        "game": controller.kind,
+        "sound": bool(controller.sound),
+        "extra": _jsonable(extra),
+    }
+    variables = {**controller.states, **controller.controls}
+    write_bundle(path, controller.mgr, Bundle("controller", roots, variables, payload))
+
+
+def load_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
+    """Load a controller saved by `save_controller`; its `extra` metadata is in `.meta`."""
+    from redax.controller import MemorylessController
+
+    mgr, b = read_bundle(path, mgr, kind="controller")
+    p = b.payload
+    try:
+        states = {n: b.variables[n] for n in p["states"]}
+        controls = {n: b.variables[n] for n in p["controls"]}
+        levels = [b.roots[f"level_{k}"] for k in range(int(p["levels"]))]
+        ctrl = MemorylessController(mgr, states, controls, p["prec"], b.roots["allowed"], levels,
+                                    p["game"], p["sound"])
+    except KeyError as exc:
+        raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
+    ctrl.meta = p.get("extra", {})
+    return ctrl
