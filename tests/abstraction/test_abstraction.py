@@ -1,0 +1,247 @@
+"""Sampling systems into interfaces: soundness, refinement order, blocking, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from envs import DubinsSimulator, LanderSimulator, paper_to_action
+from redax import (
+    DynamicCover,
+    EmbeddedGrid,
+    Empirical,
+    Exhaustive,
+    GrowthBound,
+    Interface,
+    InterfaceSpec,
+    Manager,
+    RandomBoxes,
+    ShiftedGrids,
+    SignatureMismatchError,
+    SoundBox,
+    abstract,
+)
+from redax.abstraction import build, cell_box, declare_interleaved, meeting_ranges, sample
+from redax.examples import DubinsModel, dubins_box, dubins_specs
+from redax.merge import product_bdds
+from redax.overapprox import _expm
+
+POS = DynamicCover(-2.0, 2.0)
+
+
+def sample_interfaces(mgr: Manager, s, rows) -> list[Interface]:
+    """The sampled interfaces `I_j & O_j` of some rows of `s`."""
+    ins, outs = s.spec.axes("inputs"), s.spec.axes("outputs")
+    i = product_bdds(mgr, ins, s.in_lo[rows], s.in_hi[rows])
+    o = product_bdds(mgr, outs, s.out_lo[rows], s.out_hi[rows])
+    sig = ({a.name: a.space for a in ins}, {a.name: a.space for a in outs})
+    prec = {a.name: a.bits for a in (*ins, *outs)}
+    return [Interface._make(mgr, *sig, a & b, prec) for a, b in zip(i, o, strict=True)]
+
+
+@pytest.mark.parametrize("which", [0, 2])
+def test_sound_dubins_contains_simulated_successors(which):
+    spec = dubins_specs(6)[which]
+    sim = DubinsSimulator()
+    s = sample(spec, sim, RandomBoxes(400, width=(0.05, 0.2), seed=3), SoundBox(dubins_box))
+    assert s.meta["sound"] is True and s.meta["samples"] == len(s) > 300
+    axes = {a.name: a for a in spec.axes("inputs")}
+    out = spec.axes("outputs")[0]
+    rng = np.random.default_rng(0)
+    k = 40
+    n = len(s)
+    states = np.empty((n, k, 3))
+    controls = np.empty((n, k, 2))
+    states[:, :, 0] = rng.uniform(-2, 2, (n, k))
+    states[:, :, 1] = rng.uniform(-2, 2, (n, k))
+    controls[:, :, 1] = rng.choice([-1.5, 0.0, 1.5], (n, k))
+    cols = {"px": 0, "py": 1, "theta": 2}
+    for v, name in enumerate(axes):
+        a = axes[name]
+        lo, hi = cell_box(a.space, a.bits, s.in_lo[:, v], s.in_hi[:, v])
+        pts = lo[:, None] + rng.uniform(0, 1, (n, k)) * (hi - lo)[:, None]
+        if name in cols:
+            states[:, :, cols[name]] = pts
+        else:
+            controls[:, :, ["v", "omega"].index(name)] = pts
+    states[:, :, 2] = np.mod(states[:, :, 2] + np.pi, 2 * np.pi) - np.pi
+    succ = sim.step(states.reshape(-1, 3), controls.reshape(-1, 2)).reshape(n, k, 3)
+    col = cols[spec.source(out.name)]
+    ok = s.ok
+    vals = succ[ok, :, col]
+    idx = out.space.index(vals if out.periodic else np.clip(vals, -2, 2), out.bits)
+    lo, hi = s.out_lo[ok, 0][:, None], s.out_hi[ok, 0][:, None]
+    m = out.ncells
+    assert np.all(((idx - lo) % m <= hi - lo) if out.periodic else ((lo <= idx) & (idx <= hi)))
+    # the merged interface refines each of its samples
+    mgr = Manager()
+    f = build(mgr, s)
+    rows = np.flatnonzero(ok)[:60]
+    assert all(p <= f for p in sample_interfaces(mgr, s, rows))
+
+
+def test_output_box_leaving_the_domain_blocks():
+    spec = dubins_specs(5)[0]
+    mgr = Manager()
+    f = abstract(mgr, spec, DubinsModel(), Exhaustive(), SoundBox(dubins_box))
+    nb = mgr.exist(f.output_bits, f.pred)
+    ang = spec.axes("inputs")[1].space
+    def cell(px, th, v):
+        return (POS.point_bdd(mgr, "px", px, 5) & ang.point_bdd(mgr, "theta", th, 5)
+                & spec.inputs["v"].point_bdd(mgr, "v", v))
+    assert cell(1.9, 0.0, 0.5) & nb == mgr.false  # px + v cos(theta) > 2: blocks
+    assert cell(1.9, np.pi - 0.1, 0.5) & nb != mgr.false  # heading back: accepted
+    assert cell(0.0, 0.0, 0.5) & nb != mgr.false
+    assert f.meta["blocked_samples"] > 0
+
+
+class Identity:
+    """x+ = x on [0, 1]^2: a sampler test bench (an analytic stand-in, not a product mock)."""
+
+    state_names = ("x", "y")
+    control_names = ()
+    state_bounds = np.array([[0.0, 1.0], [0.0, 1.0]])
+    control_bounds = np.zeros((0, 2))
+    periodic = (False, False)
+
+    def step(self, states, controls, steps=1):
+        return np.array(states, dtype=float)
+
+
+def identity_box(x, u):
+    return x
+
+
+def test_shifted_grids_induce_every_fine_cell():
+    c = DynamicCover(0.0, 1.0)
+    spec = InterfaceSpec(inputs={"x": (c, 4), "y": (c, 4)},
+                         outputs={"x_next": (c, 4), "y_next": (c, 4)})
+    mgr = Manager()
+    sh = sample(spec, Identity(), ShiftedGrids(), SoundBox(identity_box))
+    assert len(sh) == 8 * 8 + 7 * 7  # ~ p^N / 2^(N-1), against 256 fine cells
+    fs = build(mgr, sh)
+    fe = abstract(mgr, spec, Identity(), Exhaustive(), SoundBox(identity_box))
+    assert fs.count_nb() == fe.count_nb() == 256
+    interior = (c.box2bdd(mgr, "x", (1 / 16, 15 / 16), 4, inner=True)
+                & c.box2bdd(mgr, "y", (1 / 16, 15 / 16), 4, inner=True))
+    assert fs.pred & interior == fe.pred & interior  # each interior fine cell on its own
+    # distinct output sets for distinct interior fine cells: cell j goes to cells j-1..j+1
+    cells = np.arange(1, 15)
+    for j in cells:
+        sel = c.point_bdd(mgr, "x", (j + 0.5) / 16, 4) & c.point_bdd(mgr, "y", 0.5, 4)
+        img = mgr.exist(mgr.bits("x", 4) + mgr.bits("y", 4), fs.pred & sel)
+        want = c.box2bdd(mgr, "x_next", (j / 16 - 1e-9, (j + 1) / 16), 4) & c.box2bdd(
+            mgr, "y_next", (0.5 - 1e-9, 9 / 16), 4)
+        assert img == want
+
+
+@pytest.mark.parametrize("which", [0, 2])
+def test_exhaustive_and_shifted_abstract_the_finer_interface(which):
+    mgr = Manager()
+    fine_spec, coarse_spec = dubins_specs(6)[which], dubins_specs(5)[which]
+    declare_interleaved(mgr, [fine_spec])
+    box = SoundBox(dubins_box)
+    fine = abstract(mgr, fine_spec, DubinsModel(), Exhaustive(), box)
+    shifted = abstract(mgr, fine_spec, DubinsModel(), ShiftedGrids(), box)
+    coarse = abstract(mgr, coarse_spec, DubinsModel(), Exhaustive(), box)
+    assert shifted <= fine and coarse <= fine
+    # the shifted grids lose a little where the dynamics are not a translation (F_theta is)
+    assert (fine <= shifted) == (which == 2)
+    assert shifted.count_nb() > 0.9 * fine.count_nb()
+
+
+def test_more_random_samples_never_shrink_the_abstraction():
+    spec = dubins_specs(6)[0]
+    mgr = Manager()
+    box = SoundBox(dubins_box)
+    fs = [abstract(mgr, spec, DubinsModel(), RandomBoxes(n, 0.08, seed=5), box)
+          for n in (300, 1000, 3000)]
+    nbs = [f.count_nb() for f in fs]
+    assert nbs[0] < nbs[1] < nbs[2]
+    assert fs[0] <= fs[1] <= fs[2]
+    assert fs[2].meta["samples"] > fs[1].meta["samples"]
+
+
+def test_parallel_and_serial_sampling_agree():
+    spec = dubins_specs(5)[0]
+    emp = Empirical(k=4, relative=0.1)
+    args = (spec, DubinsSimulator(), RandomBoxes(3000, 0.1, seed=1), emp)
+    mgr = Manager()
+    serial = abstract(mgr, *args, executor="serial", chunk_size=700, check=False)
+    pooled = abstract(mgr, *args, executor="process", chunk_size=700, check=False)
+    assert serial.pred == pooled.pred and serial.count_nb() > 0
+    assert serial.meta["sound"] is False and serial.meta["overapprox"] == "empirical"
+
+
+def test_empirical_bounds_contain_its_simulated_points():
+    emp = Empirical(k=16, margin=0.0)
+    sim = DubinsSimulator()
+    lo = np.array([[0.0, 0.0, 3.0], [-1.0, 1.0, -0.2]])
+    hi = np.array([[0.3, 0.2, 3.4], [-0.9, 1.1, 0.2]])
+    u = np.array([[0.5, 1.5], [0.25, -1.5]])
+    ylo, yhi = emp.bounds(sim, lo, hi, u, 1, seed=0)
+    pts = emp.points(lo, hi, np.random.default_rng(0))
+    assert pts.shape == (2, 1 + 8 + 16, 3)
+    flat = pts.reshape(-1, 3).copy()
+    flat[:, 2] = np.mod(flat[:, 2] + np.pi, 2 * np.pi) - np.pi
+    succ = sim.step(flat, np.repeat(u, 25, 0))
+    succ = succ.reshape(2, 25, 3)
+    # theta crosses the wrap point in the first box: its bounds stay a short unwrapped interval
+    assert yhi[0, 2] - ylo[0, 2] < 1.0
+    th = ylo[:, None, 2] + np.mod(succ[:, :, 2] - ylo[:, None, 2], 2 * np.pi)
+    assert np.all(th <= yhi[:, None, 2] + 1e-12)
+    assert np.all((succ[:, :, :2] >= ylo[:, None, :2]) & (succ[:, :, :2] <= yhi[:, None, :2]))
+
+
+def test_growth_bound_contains_linear_trajectories():
+    a = np.array([[-1.0, 2.0], [-0.5, -0.3]])
+    b = np.array([1.0, 0.5])
+    metzler = np.where(np.eye(2, dtype=bool), a, np.abs(a))
+    gb = GrowthBound(lambda x, u: x @ a.T + u * b, lambda u: metzler, tau=0.3, substeps=8)
+    rng = np.random.default_rng(2)
+    lo = rng.uniform(-1, 1, (50, 2))
+    hi = lo + rng.uniform(0, 0.3, (50, 2))
+    u = rng.choice([-1.0, 1.0], (50, 1))
+    ylo, yhi = gb.bounds(None, lo, hi, u, 3, 0)
+    flow = _expm(a * 0.9)  # exact solution over 3 steps of 0.3
+    forced = np.linalg.solve(a, flow - np.eye(2)) @ b
+    x0 = lo[:, None] + rng.uniform(0, 1, (50, 200, 2)) * (hi - lo)[:, None]
+    x0[:, 0], x0[:, 1] = lo, hi
+    x = x0 @ flow.T + u[:, None] * forced
+    assert np.all((x >= ylo[:, None] - 1e-9) & (x <= yhi[:, None] + 1e-9))
+    assert np.all(yhi - ylo < 3 * (hi - lo).max() + 1e-9)
+
+
+def test_meeting_ranges_agree_with_box2bdd_ranges():
+    rng = np.random.default_rng(4)
+    for space in (POS, DynamicCover(-np.pi, np.pi, periodic=True)):
+        lo = rng.uniform(-2.5, 2.5, 300)
+        hi = lo + rng.uniform(0, 2, 300)
+        first, last, ok = meeting_ranges(space, 5, lo, hi, pad=0.0)
+        for j in range(300):
+            if not ok[j]:
+                assert not space.periodic and (lo[j] < -2 or hi[j] > 2)
+                continue
+            want = space.index_ranges((lo[j], hi[j]), 5, False, False, "v")
+            got = [(first[j], last[j])] if last[j] < 32 else [(first[j], 31), (0, last[j] - 32)]
+            cells = lambda rs: {i for p, q in rs for i in range(p, q + 1)}  # noqa: E731
+            assert cells(got) == cells(want)
+
+
+def test_controls_must_be_inputs_or_hidden():
+    spec = dubins_specs(5)[0]
+    bad = InterfaceSpec(inputs=spec.inputs, outputs=spec.outputs)
+    with pytest.raises(SignatureMismatchError, match="omega"):
+        sample(bad, DubinsModel(), Exhaustive(), SoundBox(dubins_box))
+
+
+def test_lander_interface_from_the_physics_engine():
+    omega = DynamicCover(-0.6, 0.6)
+    spec = InterfaceSpec(
+        inputs={"omega": (omega, 4), "u2": EmbeddedGrid(3, -0.5, 0.5)},
+        outputs={"omega_next": (omega, 4)}, period=9, hidden_controls={"u1": (0, .66, .83, 1)},
+        to_controls=lambda c: paper_to_action(c["u1"], c["u2"]))
+    mgr = Manager()
+    f = abstract(mgr, spec, LanderSimulator(), ShiftedGrids(), Empirical(k=2, relative=0.05))
+    assert f.meta["sound"] is False and f.meta["samples"] == (8 + 7) * 3
+    assert f.count_nb() >= 3 * 12  # all but the edge cells that spin out of [-.6, .6]
