@@ -98,6 +98,13 @@ class MemorylessController:
         values = self._per_state(point, "point")
         return tuple(int(s.index(values[x], self.prec[x], x)) for x, s in self.states.items())
 
+    def cells(self, points: np.ndarray) -> np.ndarray:
+        """Cell indices of many points at once: `(N, n_states)` values -> `(N, n_states)` ints
+        (columns in state order; `OutOfDomainError` if any point lies outside)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, len(self.states))
+        return np.column_stack([s.index(pts[:, k], self.prec[x], x)
+                                for k, (x, s) in enumerate(self.states.items())])
+
     def _per_state(self, state: State, what: str) -> dict[str, Any]:
         if isinstance(state, Mapping):
             missing = [x for x in self.states if x not in state]

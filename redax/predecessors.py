@@ -79,10 +79,6 @@ class Predecessor:
         return [xn for _, xn in self.states]
 
     @property
-    def state_bits(self) -> list[str]:
-        return [bit_name(x, k) for x in self.state_names for k in range(self.prec[x])]
-
-    @property
     def control_bits(self) -> list[str]:
         return self.mgr.bits_of(self.control)
 

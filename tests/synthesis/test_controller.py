@@ -104,6 +104,8 @@ def test_bit_and_point_queries() -> None:
     point = (float(s[0]), b_lo + 0.1)
     assert ctrl.cell(point) == s
     assert ctrl.cell({"a": point[0], "b": point[1] + 1.0}) == s  # periodic wrap
+    many = ctrl.cells(np.array([point, (2.0, 0.99), (0.0, -0.2)]))
+    assert many.tolist() == [list(s), [2, 3], [0, 3]]
     assert ctrl.is_winning_point(point)
     assert ctrl.allowed_inputs_point(point) == ctrl.allowed_inputs(s)
     assert ctrl.level_point(point) == 0
