@@ -1,0 +1,22 @@
+"""From BDD controllers to Gymnasium: continuous policies, shields, closed-loop validation.
+
+- `ControllerPolicy`: observation -> action, single or batched, with SB3's `predict`.
+- `ControllerShield`: a `gymnasium.Wrapper` that replaces disallowed actions by allowed ones.
+- `HoldAction`: one controller step = `period` environment steps (zero-order hold).
+- `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs and their report.
+- `plot_validation`: trajectories over the winning set.
+- `controllers.problems`: the paper's Dubins and lander problems, abstraction and synthesis.
+
+Imports redax, numpy and gymnasium (never the environments).
+"""
+
+from controllers.hold import HoldAction
+from controllers.plots import plot_validation
+from controllers.policy import ControllerPolicy
+from controllers.shield import ControllerShield
+from controllers.validate import Failure, ValidationReport, sample_winning, validate
+
+__all__ = [
+    "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
+    "plot_validation", "sample_winning", "validate",
+]

@@ -1,0 +1,380 @@
+"""From a discrete (BDD) controller to a continuous Gymnasium policy.
+
+An observation `o` becomes a controller state point `x = obs_map(o)`, quantized into its cell
+`c_i = clip(floor((x_i - lb_i) / (ub_i - lb_i) * m_i), 0, m_i - 1)` (periodic states wrapped into
+`[lb_i, ub_i)` first, exactly as `Space.index`). The policy returns `action_map(u)` for one input
+of `allowed(c) = {u : (c, u) in allowed}`; `level(c) = min {k : c in B_k}`.
+
+Choices among `allowed(c)`:
+- "progress": the controller's own level-based choice. In a reach controller every allowed input
+  of a level-k cell robustly leads into `B_{k-1}` and into no smaller basin (an input leading
+  robustly into `B_{k-2}` would put the cell in `cpre(B_{k-2}) ⊆ B_{k-1}`, at level k-1), so the
+  worst-case successor level is exactly k-1 for all of them: they tie, and the first is taken.
+  At a target cell (level 0) the controller's own preference applies: it only allows inputs
+  that keep the state winning where there are any.
+- "first": the first allowed input in the order of `controller.inputs()` (same as "progress").
+- "random": uniform among the allowed inputs, from a generator seeded with `seed`.
+- a callable `choice(observation, candidates) -> index into candidates` (or one of them, a
+  `{u: value}` dict), given the allowed inputs as `{u: value}` dicts.
+
+Lookups go through dense tables over the grid when it has at most `max_cells` cells (vectorized
+for batches), otherwise through the BDDs, with the result cached per cell.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from redax import ControllerError, MemorylessController, OutOfDomainError
+from redax.spaces import DynamicCover, FixedCover
+
+ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
+ActionMap = Callable[[Mapping[str, Any]], Any] | None
+Choice = str | Callable[[np.ndarray, list[dict[str, Any]]], Any]
+
+OUT_OF_DOMAIN = "out_of_domain"
+NOT_WINNING = "not_winning"
+
+
+class ControllerPolicy:
+    """A continuous policy `observation -> action` refined from a `MemorylessController`.
+
+    Parameters:
+        controller: the discrete controller (`GameResult.controller`).
+        obs_map: how observations give the controller's states: None (observation entries in the
+            controller's state order), `{state: observation index}`, a sequence of observation
+            indices in state order, or a callable mapping an `(N, d)` batch to `(N, n_states)`.
+        action_map: `{u: value} -> environment action`; None gives the control values in the
+            controller's control order. Called once per control combination.
+        choice: "progress", "first", "random" or a callable (see the module docstring).
+        seed: seed of the "random" choice.
+        on_outside: "raise" (`OutOfDomainError` outside the state spaces, `ControllerError`
+            outside the winning set) or "fallback" (return `fallback_action`, flagged in
+            `last_info["fallback"]`).
+        fallback_action: an action, or a callable `observation -> action`, for "fallback".
+        action_space: a Gymnasium space every mapped action is checked against (optional).
+        max_cells: largest grid served by dense lookup tables.
+    """
+
+    def __init__(self, controller: MemorylessController, obs_map: ObsMap = None,
+                 action_map: ActionMap = None, *, choice: Choice = "progress",
+                 seed: int | None = None, on_outside: str = "raise",
+                 fallback_action: Any = None, action_space: Any = None,
+                 max_cells: int = 4_000_000) -> None:
+        if on_outside not in ("raise", "fallback"):
+            raise ControllerError(f"on_outside must be 'raise' or 'fallback', got {on_outside!r}")
+        if on_outside == "fallback" and fallback_action is None:
+            raise ControllerError("on_outside='fallback' needs a fallback_action")
+        if not callable(choice) and choice not in ("progress", "first", "random"):
+            raise ControllerError(f"choice must be 'progress', 'first', 'random' or a callable, "
+                                  f"got {choice!r}")
+        if not controller.levels:
+            raise ControllerError("the controller has no winning states")
+        self.controller = controller
+        self.state_names = list(controller.states)
+        self.shape = controller.shape
+        self.choice = choice
+        self.on_outside = on_outside
+        self.rng = np.random.default_rng(seed)
+        self.inputs = controller.inputs()
+        self.actions = self._map_actions(action_map, action_space)
+        self.fallback_action = fallback_action
+        self._obs_map = self._resolve_obs_map(obs_map)
+        self._axes = [_Axis(controller.states[x], controller.prec[x]) for x in self.state_names]
+        self._strides = [int(s) for s in np.cumprod((1, *self.shape[:0:-1]))[::-1]]
+        self._key_of = {self._key(u): j for j, u in enumerate(self.inputs)}
+        self.ncells = math.prod(self.shape)
+        self.dense = self.ncells <= max_cells
+        self._cache: dict[int, tuple[int, np.ndarray, int]] = {}
+        if self.dense:
+            self._build_tables(max_cells)
+        self.last_info: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ set-up
+    def _map_actions(self, action_map: ActionMap, action_space: Any) -> np.ndarray:
+        names = list(self.controller.controls)
+        rows = []
+        for u in self.inputs:
+            a = np.array([u[n] for n in names], dtype=float) if action_map is None \
+                else np.asarray(action_map(dict(u)), dtype=float)
+            rows.append(a.reshape(-1))
+        if len({r.shape for r in rows}) != 1:
+            raise ControllerError("action_map returned actions of different shapes")
+        actions = np.stack(rows)
+        if action_space is not None:
+            for u, a in zip(self.inputs, actions, strict=True):
+                if not action_space.contains(a.astype(action_space.dtype)):
+                    raise ControllerError(f"action_map({u}) = {a.tolist()} is not in the action "
+                                          f"space {action_space}")
+        actions.setflags(write=False)
+        return actions
+
+    def _resolve_obs_map(self, obs_map: ObsMap) -> Callable[[np.ndarray], np.ndarray]:
+        n = len(self.state_names)
+        if obs_map is None:
+            def identity(obs: np.ndarray) -> np.ndarray:
+                if obs.shape[1] != n:
+                    raise ControllerError(f"observations have {obs.shape[1]} entries but the "
+                                          f"controller has {n} states {self.state_names}; give "
+                                          "an obs_map")
+                return obs
+            return identity
+        if callable(obs_map):
+            return lambda obs: np.asarray(obs_map(obs), dtype=float).reshape(len(obs), n)
+        if isinstance(obs_map, Mapping):
+            missing = [x for x in self.state_names if x not in obs_map]
+            if missing:
+                raise ControllerError(f"obs_map misses the states {missing}")
+            cols = [int(obs_map[x]) for x in self.state_names]
+        else:
+            cols = [int(i) for i in obs_map]
+            if len(cols) != n:
+                raise ControllerError(f"obs_map lists {len(cols)} indices for {n} states")
+        idx = np.array(cols)
+        return lambda obs: obs[:, idx]
+
+    def _key(self, u: Mapping[str, Any]) -> tuple:
+        return tuple(u[n] for n in self.controller.controls)
+
+    def _build_tables(self, max_cells: int) -> None:
+        c = self.controller
+        self._level = c.level_table(max_cells).reshape(-1)
+        allowed = c.allowed_table(max_cells).reshape(self.ncells, -1)
+        allowed &= (self._level >= 0)[:, None]
+        self._allowed = allowed
+        best = np.argmax(allowed, axis=1).astype(np.int32)
+        best[~allowed.any(axis=1)] = -1
+        self._best = best  # the "progress" / "first" choice of every cell
+
+    # ------------------------------------------------------------------ quantization
+    def states_of(self, obs: np.ndarray) -> np.ndarray:
+        """The controller state points `(N, n_states)` of an observation batch `(N, d)`."""
+        return self._obs_map(np.asarray(obs, dtype=float))
+
+    def cells(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat cell indices `(N,)` of an observation batch and the mask of those inside the
+        state spaces (the flat index is 0 where outside)."""
+        x = self.states_of(np.atleast_2d(obs))
+        flat = np.zeros(len(x), dtype=np.int64)
+        inside = np.ones(len(x), dtype=bool)
+        for k, (ax, stride) in enumerate(zip(self._axes, self._strides, strict=True)):
+            idx, ok = ax.index(x[:, k])
+            flat += idx * stride
+            inside &= ok
+        return np.where(inside, flat, 0), inside
+
+    def _cell_scalar(self, obs: np.ndarray) -> int:
+        """Flat cell index of one observation, -1 outside the state spaces."""
+        x = self._obs_map(obs.reshape(1, -1))[0].tolist()
+        flat = 0
+        for v, ax, stride in zip(x, self._axes, self._strides, strict=True):
+            i = ax.index_scalar(v)
+            if i < 0:
+                return -1
+            flat += i * stride
+        return flat
+
+    def cell_tuple(self, flat: int) -> tuple[int, ...]:
+        """Cell indices (one per state) of a flat cell index."""
+        return tuple(int(i) for i in np.unravel_index(flat, self.shape))
+
+    # ------------------------------------------------------------------ per-cell data
+    def _entry(self, flat: int) -> tuple[int, np.ndarray, int]:
+        """(level, allowed input indices, first-best input index) of a cell; level -1 outside
+        the winning set."""
+        if self.dense:
+            level = int(self._level[flat])
+            return level, np.flatnonzero(self._allowed[flat]), int(self._best[flat])
+        got = self._cache.get(flat)
+        if got is None:
+            got = self._cache[flat] = self._bdd_entry(flat)
+        return got
+
+    def _bdd_entry(self, flat: int) -> tuple[int, np.ndarray, int]:
+        c = self.controller
+        cell = self.cell_tuple(flat)
+        cube = c.state_cube(cell)
+        if (c.winning & cube) == c.mgr.false:
+            return -1, np.zeros(0, dtype=np.int64), -1
+        level = c.level(cell)
+        allowed = np.array(sorted(self._key_of[self._key(u)] for u in c.allowed_inputs(cell)),
+                           dtype=np.int64)
+        return level, allowed, int(allowed[0]) if len(allowed) else -1
+
+    # ------------------------------------------------------------------ decisions
+    def _pick(self, obs_row: np.ndarray, allowed: np.ndarray, best: int) -> int:
+        if self.choice in ("progress", "first"):
+            return best
+        if self.choice == "random":
+            return int(allowed[self.rng.integers(len(allowed))])
+        candidates = [dict(self.inputs[j]) for j in allowed]
+        got = self.choice(obs_row, candidates)
+        if isinstance(got, Mapping):
+            key = self._key(got)
+            if key not in self._key_of or self._key_of[key] not in allowed:
+                raise ControllerError(f"the choice callable returned {got}, which is not one of "
+                                      f"the allowed inputs {candidates}")
+            return self._key_of[key]
+        k = int(got)
+        if not 0 <= k < len(candidates):
+            raise ControllerError(f"the choice callable returned index {k} for "
+                                  f"{len(candidates)} candidates")
+        return int(allowed[k])
+
+    def _outside(self, obs_row: np.ndarray, reason: str, flat: int) -> np.ndarray:
+        if self.on_outside == "raise":
+            if reason == OUT_OF_DOMAIN:
+                point = self._obs_map(obs_row.reshape(1, -1))[0].tolist()
+                raise OutOfDomainError(f"observation {obs_row.tolist()} (state "
+                                       f"{dict(zip(self.state_names, point, strict=True))}) "
+                                       "lies outside the controller's state spaces")
+            raise ControllerError(f"observation {obs_row.tolist()} lies in cell "
+                                  f"{self.cell_tuple(flat)}, which is {reason.replace('_', ' ')}"
+                                  " (no allowed input)")
+        fb = self.fallback_action
+        return np.array(fb(obs_row) if callable(fb) else fb, dtype=float).reshape(-1)
+
+    def decide(self, observation: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        """One observation -> (action, info). `info`: `fallback` (bool), `reason` (None,
+        "out_of_domain" or "not_winning"), `level` (-1 outside), `cell` (tuple or None) and
+        `input` (the chosen `{u: value}` or None). Batches: use `decide_batch`."""
+        obs = np.asarray(observation, dtype=float).reshape(-1)
+        flat = self._cell_scalar(obs)
+        level, allowed, best = (-1, None, -1) if flat < 0 else self._entry(flat)
+        if level < 0 or not len(allowed):
+            reason = OUT_OF_DOMAIN if flat < 0 else NOT_WINNING
+            action = self._outside(obs, reason, flat)
+            info = {"fallback": True, "reason": reason, "level": level,
+                    "cell": None if flat < 0 else self.cell_tuple(flat), "input": None}
+        else:
+            j = self._pick(obs, allowed, best)
+            action = self.actions[j].copy()
+            info = {"fallback": False, "reason": None, "level": level,
+                    "cell": self.cell_tuple(flat), "input": dict(self.inputs[j])}
+        self.last_info = info
+        return action, info
+
+    def decide_batch(self, observations: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        """An `(N, d)` batch -> (`(N, m)` actions, info of arrays: `fallback` (N,) bool,
+        `reason` list, `level` (N,), `input_index` (N,) into `inputs`, -1 where none)."""
+        obs = np.asarray(observations, dtype=float)
+        if obs.ndim != 2:
+            raise ControllerError(f"a batch of observations must be 2-D, got shape {obs.shape}")
+        flat, inside = self.cells(obs)
+        n = len(obs)
+        if self.dense:
+            level = np.where(inside, self._level[flat], -1)
+            j = np.where(inside, self._best[flat], -1)
+            if self.choice == "random":
+                allowed = self._allowed[flat] & inside[:, None]
+                keys = np.where(allowed, self.rng.random(allowed.shape), -1.0)
+                j = np.where(allowed.any(axis=1), np.argmax(keys, axis=1), -1)
+            elif callable(self.choice):
+                for r in np.flatnonzero(j >= 0):
+                    j[r] = self._pick(obs[r], np.flatnonzero(self._allowed[flat[r]]), -1)
+        else:
+            level = np.full(n, -1)
+            j = np.full(n, -1)
+            for r in np.flatnonzero(inside):
+                lv, allowed, best = self._entry(int(flat[r]))
+                level[r] = lv
+                if lv >= 0 and len(allowed):
+                    j[r] = self._pick(obs[r], allowed, best)
+        m = self.actions.shape[1]
+        actions = np.empty((n, m))
+        good = j >= 0
+        actions[good] = self.actions[j[good]]
+        reasons: list[str | None] = [None] * n
+        for r in np.flatnonzero(~good):
+            reasons[r] = OUT_OF_DOMAIN if not inside[r] else NOT_WINNING
+            actions[r] = self._outside(obs[r], reasons[r], int(flat[r]))
+        info = {"fallback": ~good, "reason": reasons, "level": level, "input_index": j}
+        self.last_info = info
+        return actions, info
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        """The action for one observation `(d,)` or the actions `(N, m)` of a batch `(N, d)`."""
+        obs = np.asarray(observation, dtype=float)
+        if obs.ndim >= 2:
+            return self.decide_batch(obs.reshape(len(obs), -1))[0]
+        return self.decide(obs)[0]
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Stable-Baselines3's `predict`: `(action(s), state)`; the policy is memoryless, so
+        `state` is returned unchanged, and `choice` (not `deterministic`) decides."""
+        return self(observation), state
+
+    # ------------------------------------------------------------------ queries
+    def is_winning(self, observation: Any) -> np.ndarray | bool:
+        """Whether the cell of an observation (or of each row of a batch) is winning."""
+        obs = np.asarray(observation, dtype=float)
+        flat, inside = self.cells(obs)
+        win = np.array([inside[r] and self._entry(int(flat[r]))[0] >= 0
+                        for r in range(len(flat))], dtype=bool)
+        return win if obs.ndim >= 2 else bool(win[0])
+
+    def allowed_indices(self, observation: Any) -> np.ndarray:
+        """Indices into `inputs` / `actions` of the inputs allowed at one observation (empty
+        outside the winning set or the domain)."""
+        flat = self._cell_scalar(np.asarray(observation, dtype=float).reshape(-1))
+        if flat < 0:
+            return np.zeros(0, dtype=np.int64)
+        return self._entry(flat)[1]
+
+    def __repr__(self) -> str:
+        mode = "dense" if self.dense else "bdd"
+        return (f"ControllerPolicy(states={self.state_names}, inputs={len(self.inputs)}, "
+                f"choice={self.choice!r}, lookup={mode!r}, on_outside={self.on_outside!r})")
+
+
+class _Axis:
+    """The quantizer of one state variable, vectorized and scalar, as `Space.index` computes."""
+
+    def __init__(self, space: Any, bits: int) -> None:
+        self.space, self.bits = space, bits
+        self.m = space.ncells(bits)
+        self.interval = isinstance(space, DynamicCover | FixedCover)
+        if self.interval:
+            self.lb, self.ub = float(space.lb), float(space.ub)
+            self.periodic = bool(space.periodic)
+            self.period = self.ub - self.lb
+            self.top = float(np.nextafter(self.ub, self.lb))
+
+    def index(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ok = np.isfinite(v)
+        if not self.interval:
+            idx = np.zeros(len(v), dtype=np.int64)
+            for r in np.flatnonzero(ok):
+                try:
+                    idx[r] = int(self.space.index(v[r], self.bits))
+                except OutOfDomainError:
+                    ok[r] = False
+            return idx, ok
+        if not self.periodic:
+            ok &= (v >= self.lb) & (v <= self.ub)
+        w = np.where(ok, v, self.lb)
+        if self.periodic:
+            w = self.lb + np.mod(w - self.lb, self.period)
+            w = np.where(w >= self.ub, self.top, w)
+        t = (w - self.lb) / (self.ub - self.lb) * self.m
+        return np.clip(np.floor(t).astype(np.int64), 0, self.m - 1), ok
+
+    def index_scalar(self, v: float) -> int:
+        if not self.interval:
+            idx, ok = self.index(np.array([v]))
+            return int(idx[0]) if ok[0] else -1
+        if not math.isfinite(v):
+            return -1
+        if self.periodic:
+            v = self.lb + (v - self.lb) % self.period
+            if v >= self.ub:
+                v = self.top
+        elif v < self.lb or v > self.ub:
+            return -1
+        i = math.floor((v - self.lb) / (self.ub - self.lb) * self.m)
+        return 0 if i < 0 else (self.m - 1 if i >= self.m else i)

@@ -1,0 +1,116 @@
+"""A shield: any agent acts, the controller vetoes.
+
+In the current cell `c` the shield lets an agent's action `a` through when it is one of the
+allowed actions `A(c) = {action_map(u) : u in allowed(c)}`, and otherwise applies the allowed
+action nearest to it in the action space scaled by its bounds:
+
+    applied = argmin_{b in A(c)} sum_i ((b_i - a_i) / (high_i - low_i))^2.
+
+For a safety controller the applied action keeps the state in the invariant set Z (every allowed
+input robustly leads into Z), so a run started in Z never leaves it, whatever the agent does.
+Each step's `info["shield"]` says `intervened`, `proposed`, `applied` and `outside` (the state
+was outside the winning set or the domain: nothing is allowed there, the action passes through
+unless `on_outside="raise"`). `interventions` counts them in the episode, `total_interventions`
+over the wrapper's life.
+
+`discrete=True` exposes `Discrete(len(policy.inputs))` instead: the agent picks an input by
+index (an RL-friendly action space), replaced by the nearest allowed one when not allowed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from controllers.policy import ActionMap, ControllerPolicy, ObsMap
+from redax import ControllerError, MemorylessController
+
+
+class ControllerShield(gym.Wrapper):
+    """Wrap `env` so that only actions the controller allows reach it (see the module).
+
+    `controller` is a `MemorylessController` (with `obs_map` / `action_map` as for
+    `ControllerPolicy`) or a ready `ControllerPolicy`. `tol` is the scaled distance below which
+    a proposed action counts as the allowed one (it is then applied exactly).
+    """
+
+    def __init__(self, env: gym.Env, controller: MemorylessController | ControllerPolicy,
+                 obs_map: ObsMap = None, action_map: ActionMap = None, *,
+                 discrete: bool = False, on_outside: str = "pass", tol: float = 1e-9) -> None:
+        super().__init__(env)
+        if on_outside not in ("pass", "raise"):
+            raise ControllerError(f"on_outside must be 'pass' or 'raise', got {on_outside!r}")
+        if isinstance(controller, ControllerPolicy):
+            self.policy = controller
+        else:
+            self.policy = ControllerPolicy(controller, obs_map, action_map, choice="first",
+                                           action_space=env.action_space)
+        self.on_outside = on_outside
+        self.tol = float(tol)
+        self.discrete = bool(discrete)
+        box = env.action_space
+        if not isinstance(box, gym.spaces.Box):
+            raise ControllerError(f"the shield needs a Box action space, got {box}")
+        span = np.asarray(box.high, dtype=float) - np.asarray(box.low, dtype=float)
+        self._scale = np.where(np.isfinite(span) & (span > 0), span, 1.0).reshape(-1)
+        if self.discrete:
+            self.action_space = gym.spaces.Discrete(len(self.policy.inputs))
+        self._dtype = box.dtype
+        self._obs: np.ndarray | None = None
+        self.interventions = 0
+        self.total_interventions = 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and the episode's intervention count."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._obs = np.array(obs, dtype=float, copy=True)
+        self.interventions = 0
+        info = dict(info)
+        info["shield"] = {"winning": bool(len(self.policy.allowed_indices(self._obs)))}
+        return obs, info
+
+    def shielded(self, action: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        """The action the shield applies for a proposed one, and the record of the decision."""
+        if self._obs is None:
+            raise ControllerError("call reset() before step()")
+        acts = self.policy.actions
+        if self.discrete:
+            j = int(action)
+            if not 0 <= j < len(acts):
+                raise ControllerError(f"action {action!r} is not an input index 0..{len(acts) - 1}")
+            proposed: Any = j
+            target = acts[j]
+        else:
+            target = np.asarray(action, dtype=float).reshape(-1)
+            proposed = target.copy()
+        allowed = self.policy.allowed_indices(self._obs)
+        if not len(allowed):
+            if self.on_outside == "raise":
+                raise ControllerError(f"the state {self._obs.tolist()} is outside the winning "
+                                      "set: the shield allows no action there")
+            applied = target.copy()
+            return applied, {"intervened": False, "proposed": proposed, "applied": applied.copy()
+                             if not self.discrete else proposed, "outside": True}
+        d = np.sum(((acts[allowed] - target) / self._scale) ** 2, axis=1)
+        k = int(np.argmin(d))
+        intervened = bool(d[k] > self.tol ** 2)
+        applied = acts[allowed[k]].copy()
+        return applied, {"intervened": intervened, "proposed": proposed,
+                         "applied": int(allowed[k]) if self.discrete else applied.copy(),
+                         "outside": False}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Apply the shielded action; `info["shield"]` records the decision."""
+        applied, record = self.shielded(action)
+        obs, reward, terminated, truncated, info = self.env.step(applied.astype(self._dtype))
+        self._obs = np.array(obs, dtype=float, copy=True)
+        if record["intervened"]:
+            self.interventions += 1
+            self.total_interventions += 1
+        record["interventions"] = self.interventions
+        info = dict(info)
+        info["shield"] = record
+        return obs, reward, terminated, truncated, info

@@ -1,0 +1,201 @@
+"""Closed-loop validation: run a policy on the real environment and report what happened.
+
+Initial states are drawn uniformly from the winning set `W` of a controller: a cell uniformly
+among the winning cells (exactly, by descending the BDD of `W` with the model count of each
+cofactor, `P(b = 1) = |W[b := 1]| / |W|`, never enumerating cells), then a point uniformly in
+that cell. For reach controllers the target cells (level 0) are left out by default: a run
+starting there has met the specification at time 0, which an environment, checking termination
+after each step, cannot report. Each episode starts with `env.reset(options={"state": s})` and
+runs until the environment terminates or truncates or `max_steps` steps have passed. A run
+succeeds when it terminates with `info["success"]`. For a sound reach controller every run from
+`W` must succeed within the level of its first cell (`<=` the game's number of steps).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from redax import ControllerError, MemorylessController, RedaxError
+
+
+@dataclass
+class Failure:
+    """A run that did not succeed: why, from where, and everything it visited."""
+
+    episode: int
+    reason: str
+    initial_state: np.ndarray
+    trajectory: np.ndarray
+    actions: np.ndarray
+    started_winning: bool
+    initial_level: int
+
+
+@dataclass
+class ValidationReport:
+    """What `validate` returns. `steps` holds the length of every run (environment steps),
+    `steps_to_target` that of the successful ones; `reasons[i]` is the termination reason of
+    run i (the environment's `info["reason"]`, "max_steps", "truncated" or "policy: ...")."""
+
+    episodes: int
+    successes: int
+    steps: list[int]
+    steps_to_target: list[int]
+    reasons: list[str | None]
+    initial_states: np.ndarray
+    started_winning: np.ndarray
+    initial_levels: np.ndarray
+    trajectories: list[np.ndarray]
+    failures: list[Failure] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.episodes if self.episodes else 0.0
+
+    @property
+    def mean_steps_to_target(self) -> float:
+        return float(np.mean(self.steps_to_target)) if self.steps_to_target else float("nan")
+
+    @property
+    def all_met_spec(self) -> bool:
+        """Every run that started in the winning set succeeded."""
+        return not any(f.started_winning for f in self.failures)
+
+    def summary(self) -> str:
+        """One line: successes, rate, mean steps, and the failure reasons with their counts."""
+        counts: dict[str, int] = {}
+        for f in self.failures:
+            counts[f.reason] = counts.get(f.reason, 0) + 1
+        return (f"{self.successes}/{self.episodes} succeeded ({100 * self.success_rate:.1f}%), "
+                f"mean steps to target {self.mean_steps_to_target:.2f}, failures {counts}, "
+                f"all_met_spec={self.all_met_spec}")
+
+
+def sample_winning(controller: MemorylessController, n: int,
+                   rng: np.random.Generator | int | None = None, min_level: int = 0
+                   ) -> np.ndarray:
+    """`n` state points `(n, n_states)`, each uniform in a cell drawn uniformly from the
+    winning cells of level >= `min_level` (`W minus B_{min_level - 1}`; see the module)."""
+    rng = np.random.default_rng(rng)
+    mgr = controller.mgr
+    win = controller.winning & controller.winning_set.valid()
+    if min_level > 0:
+        win &= ~controller.levels[min(min_level, len(controller.levels)) - 1]
+    if win == mgr.false:
+        raise ControllerError(f"the controller has no winning cells of level >= {min_level}: "
+                              "nothing to sample")
+    order = sorted(controller.state_bits, key=mgr.level_of)
+    # the cofactors along any path depend only on the bits chosen so far: memoize the counts
+    counts: dict[tuple[Any, int], int] = {}
+
+    def count(u: Any, k: int) -> int:
+        got = counts.get((u, k))
+        if got is None:
+            got = counts[u, k] = mgr.count(u, len(order) - k)
+        return got
+
+    points = np.empty((n, len(controller.states)))
+    for r in range(n):
+        u, bits = win, {}
+        for k, b in enumerate(order):
+            lo, hi = mgr.let({b: False}, u), mgr.let({b: True}, u)
+            c0, c1 = count(lo, k + 1), count(hi, k + 1)
+            one = rng.random() * (c0 + c1) >= c0
+            bits[b] = bool(one)
+            u = hi if one else lo
+        for i, (x, space) in enumerate(controller.states.items()):
+            p = controller.prec[x]
+            idx = space.bv2index(tuple(bits[f"{x}_{k}"] for k in range(p)))
+            lo_b, hi_b = space.cell_bounds(np.array([idx]), p)
+            points[r, i] = rng.uniform(float(lo_b[0]), float(hi_b[0]))
+    return points
+
+
+def _level(controller: MemorylessController | None, point: np.ndarray) -> int:
+    if controller is None:
+        return -1
+    try:
+        cell = controller.cell(point)
+    except RedaxError:
+        return -1
+    return controller.level(cell) if controller.is_winning(cell) else -1
+
+
+def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
+             initial_states: Sequence[Sequence[float]] | np.ndarray | None = None,
+             episodes: int = 100, max_steps: int | None = None, seed: int | None = 0,
+             winning: MemorylessController | None = None,
+             to_env_state: Callable[[np.ndarray], np.ndarray] | None = None,
+             from_target: bool = False) -> ValidationReport:
+    """Run `policy` in closed loop on `env` (a Gymnasium environment) and report.
+
+    initial_states: `(episodes, n_states)` controller state points; by default `episodes`
+        points drawn from the winning set of `winning` (default: `policy.controller`), its
+        target cells excluded for a reach controller unless `from_target`.
+    max_steps: cap on environment steps per run (default: the environment's own limit, with a
+        safety cap of 100 000).
+    to_env_state: controller state point -> the `options["state"]` the environment takes
+        (default: the point itself).
+    A policy that raises a redax error (e.g. the state left the winning set) ends the run as a
+    failure with reason "policy: <error>"; a fallback decision (`policy.last_info["fallback"]`)
+    is recorded the same way but the run goes on.
+    """
+    if winning is None:
+        winning = getattr(policy, "controller", None)
+    rng = np.random.default_rng(seed)
+    if initial_states is None:
+        if winning is None:
+            raise ControllerError("give initial_states or a controller (winning=) to sample from")
+        reach = winning.kind != "safety" and not from_target
+        starts = sample_winning(winning, episodes, rng, min_level=1 if reach else 0)
+    else:
+        starts = np.atleast_2d(np.asarray(initial_states, dtype=float))
+        episodes = len(starts)
+    cap = 100_000 if max_steps is None else int(max_steps)
+    levels = np.array([_level(winning, s) for s in starts], dtype=np.int64)
+    report = ValidationReport(episodes, 0, [], [], [], starts, levels >= 0, levels, [])
+    for ep, start in enumerate(starts):
+        state = start if to_env_state is None else np.asarray(to_env_state(start))
+        obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
+        traj, acts = [np.array(obs, dtype=float)], []
+        reason: str | None = None
+        success = False
+        steps = 0
+        while steps < cap:
+            try:
+                action = policy(obs)
+            except RedaxError as exc:
+                reason = f"policy: {exc}"
+                break
+            info_p = getattr(policy, "last_info", None) or {}
+            if info_p.get("fallback") is True and reason is None:
+                reason = f"policy: fallback ({info_p.get('reason')})"
+            obs, _, terminated, truncated, info = env.step(action)
+            steps += 1
+            acts.append(np.array(action, dtype=float))
+            frames = info.get("frame_observations")
+            traj.extend(np.asarray(frames, dtype=float) if frames is not None
+                        else [np.array(obs, dtype=float)])
+            if terminated or truncated:
+                success = bool(terminated and info.get("success")) and reason is None
+                if not success and reason is None:
+                    reason = str(info.get("reason") or ("truncated" if truncated else "ended"))
+                break
+        else:
+            reason = reason or "max_steps"
+        trajectory = np.stack(traj)
+        report.trajectories.append(trajectory)
+        report.steps.append(steps)
+        report.reasons.append(reason)
+        if success:
+            report.successes += 1
+            report.steps_to_target.append(steps)
+        else:
+            report.failures.append(Failure(ep, reason or "unknown", start.copy(), trajectory,
+                                           np.array(acts).reshape(len(acts), -1),
+                                           bool(levels[ep] >= 0), int(levels[ep])))
+    return report
