@@ -1,0 +1,45 @@
+"""Fixtures of the controller tests: a sound Dubins reach controller, synthesized once.
+
+`pythonpath = ["."]` puts the project root on `sys.path`, so `controllers` and `envs` are the
+project's packages, not these test directories (which have no `__init__.py`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import pytest
+
+import envs
+from controllers import ControllerPolicy
+from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
+from redax.samplers import Exhaustive
+
+
+@dataclass
+class Synthesized:
+    problem: Any
+    components: dict
+    result: Any
+
+    @property
+    def controller(self) -> Any:
+        return self.result.controller
+
+
+@pytest.fixture(scope="session")
+def dubins() -> Synthesized:
+    """The paper's Dubins reach problem, 7 bits per state, sound interval abstraction."""
+    problem = dubins_problem(bits=7)
+    comps = abstract_problem(problem, envs.DubinsSimulator(), Exhaustive(), dubins_sound(),
+                             executor="serial")
+    result = synthesize(problem, comps)
+    assert result.fixed_point and result.controller is not None
+    return Synthesized(problem, comps, result)
+
+
+@pytest.fixture(scope="session")
+def dubins_policy(dubins: Synthesized) -> ControllerPolicy:
+    """The Dubins policy for the environment with physical actions (v, omega)."""
+    return ControllerPolicy(dubins.controller, action_map=dubins.problem.action_of)
