@@ -199,6 +199,42 @@ def test_series_of_two_interfaces_blocks_where_the_second_may_block() -> None:
     assert cells(mgr, s, "c", mgr.exist(mgr.bits_of(["a", "b"]), h.pred), 2) == [3]
 
 
+def test_nary_compose_of_a_diamond_in_any_order() -> None:
+    """f: x -> y feeds g1: y -> z and g2: y -> w, which both feed h: z, w -> v."""
+    mgr = Manager()
+    s = DiscreteSet(4)
+    f = Interface(mgr, {"x": s}, {"y": s}, relation(mgr, "x", s, "y", s, {0: [1], 1: [1, 2]}))
+    g1 = Interface(mgr, {"y": s}, {"z": s}, relation(mgr, "y", s, "z", s, {1: [0], 2: [1]}))
+    g2 = Interface(mgr, {"y": s}, {"w": s}, relation(mgr, "y", s, "w", s, {1: [3], 2: [3]}))
+    h_pred = (relation(mgr, "z", s, "v", s, {0: [2], 1: [3]})
+              & s.box2bdd(mgr, "w", (3, 3)))
+    h = Interface(mgr, {"z": s, "w": s}, {"v": s}, h_pred)
+    want = ((f >> g1) >> g2) >> h
+    for order in ((h, g2, g1, f), (g1, h, f, g2), (f, g1, g2, h)):
+        c = compose(*order)
+        assert c == want
+    assert set(want.inputs) == {"x"} and set(want.outputs) == {"y", "z", "w", "v"}
+    # x = 0 -> y = 1 -> z = 0, w = 3 -> v = 2; x = 1 -> y in {1, 2} -> v in {2, 3}
+    v_of = mgr.exist(mgr.bits_of(["y", "z", "w"]), want.pred)
+    assert cells(mgr, s, "v", mgr.exist(mgr.bits("x", 2), v_of & s.point_bdd(mgr, "x", 0)),
+                 2) == [2]
+    assert cells(mgr, s, "v", mgr.exist(mgr.bits("x", 2), v_of & s.point_bdd(mgr, "x", 1)),
+                 2) == [2, 3]
+
+
+def test_order_counts_output_nondeterminism() -> None:
+    """Same non-blocking inputs: more output non-determinism abstracts, less does not."""
+    mgr = Manager()
+    s = DiscreteSet(4)
+    tight = Interface(mgr, {"x": s}, {"y": s}, relation(mgr, "x", s, "y", s, {0: [1], 1: [2]}))
+    loose = Interface(mgr, {"x": s}, {"y": s},
+                      relation(mgr, "x", s, "y", s, {0: [1, 2], 1: [2]}))
+    assert loose <= tight and not (tight <= loose)
+    blocks = Interface(mgr, {"x": s}, {"y": s}, relation(mgr, "x", s, "y", s, {0: [1]}))
+    assert blocks <= tight and not (tight <= blocks)
+    assert not (blocks <= loose) or loose.pred & s.point_bdd(mgr, "x", 0) == blocks.pred
+
+
 # ------------------------------------------------------------------------------ coarsen, rename
 def test_coarsen_hand_made_interface() -> None:
     mgr = Manager()

@@ -63,6 +63,17 @@ def test_drawn_abstractions_are_abstractions_and_order_is_transitive(data, sig: 
 
 @EXAMPLES
 @given(st.data(), signatures())
+def test_order_matches_its_definition_on_random_pairs(data, sig: Signature) -> None:
+    mgr = Manager()
+    a, b = data.draw(interfaces(sig)).build(mgr), data.draw(interfaces(sig)).build(mgr)
+    for p, q in ((a, b), (b, a)):
+        nbp, nbq = _nb(p), _nb(q)
+        expected = (nbp & ~nbq) == mgr.false and (nbp & q.pred & ~p.pred) == mgr.false
+        assert (p <= q) == expected
+
+
+@EXAMPLES
+@given(st.data(), signatures())
 def test_order_is_antisymmetric(data, sig: Signature) -> None:
     mgr = Manager()
     a = data.draw(interfaces(sig)).build(mgr)

@@ -174,9 +174,11 @@ def _lattice_box(data, ncells: int, periodic: bool) -> tuple[int, int]:
     """Box ends in units of 1/SUB cell, never on a cell boundary: (a, b) with a < b."""
     span = SUB * ncells
     if periodic:
-        a = data.draw(st.integers(-2 * span, 2 * span), label="a units")
-        a += 0 if a % SUB else 1
-        length = SUB * data.draw(st.integers(0, ncells + 1)) + data.draw(st.integers(1, SUB - 1))
+        # a and the length are 1..SUB/2-1 units past a boundary, so b = a + length is too
+        a = SUB * data.draw(st.integers(-2 * ncells, 2 * ncells), label="a cell")
+        a += data.draw(st.integers(1, SUB // 2 - 1), label="a units")
+        length = SUB * data.draw(st.integers(0, ncells + 1), label="length cells")
+        length += data.draw(st.integers(1, SUB // 2 - 1), label="length units")
         return a, a + length
     a = SUB * data.draw(st.integers(0, ncells - 1)) + data.draw(st.integers(1, SUB - 1))
     b = data.draw(st.integers(a, span - 1))
