@@ -25,26 +25,28 @@ def bits_table(mgr: Manager, u: Node, bits: Sequence[str]) -> np.ndarray:
     n = len(bits)
     if n > 26:
         raise PrecisionError(f"a dense table over {n} bits ({2 ** n} cells) is too large")
-    memo: dict[tuple[Node, int], np.ndarray] = {}
+    return _expand(mgr, u, tuple(bits), 0, {})
 
-    def expand(v: Node, k: int) -> np.ndarray:
-        key = (v, k)
-        hit = memo.get(key)
-        if hit is not None:
-            return hit
-        size = 1 << (n - k)
-        if v == mgr.true:
-            out = np.ones(size, dtype=bool)
-        elif v == mgr.false:
-            out = np.zeros(size, dtype=bool)
-        else:
-            lo = expand(mgr.let({bits[k]: False}, v), k + 1)
-            hi = expand(mgr.let({bits[k]: True}, v), k + 1)
-            out = np.concatenate([lo, hi])
-        memo[key] = out
-        return out
 
-    return expand(u, 0)
+def _expand(mgr: Manager, v: Node, bits: tuple[str, ...], k: int,
+            memo: dict[tuple[Node, int], np.ndarray]) -> np.ndarray:
+    """Shannon expansion of `v` over bits[k:] (a plain function: a recursive closure holding
+    nodes would be a reference cycle, which garbage collection may free after the manager)."""
+    key = (v, k)
+    hit = memo.get(key)
+    if hit is not None:
+        return hit
+    size = 1 << (len(bits) - k)
+    if v == mgr.true:
+        out = np.ones(size, dtype=bool)
+    elif v == mgr.false:
+        out = np.zeros(size, dtype=bool)
+    else:
+        lo = _expand(mgr, mgr.let({bits[k]: False}, v), bits, k + 1, memo)
+        hi = _expand(mgr, mgr.let({bits[k]: True}, v), bits, k + 1, memo)
+        out = np.concatenate([lo, hi])
+    memo[key] = out
+    return out
 
 
 def grid_table(mgr: Manager, u: Node, variables: Sequence[tuple[str, Space, int]]) -> np.ndarray:
