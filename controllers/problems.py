@@ -250,7 +250,8 @@ def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: An
 def predecessor(problem: Problem, components: Mapping[str, Interface],
                 mode: str = "decomposed", max_nodes: int | None = None) -> Predecessor:
     """The controlled predecessor: `monolithic`, `decomposed` or `coarsening` (greedy
-    quantization of Z whenever it has more than `max_nodes` nodes)."""
+    quantization of Z whenever it has more than `max_nodes` nodes; the budget is the
+    predecessor's `max_nodes` attribute, which a schedule may raise between iterations)."""
     comps = list(components.values())
     pairs, control = problem.state_pairs, list(problem.controls)
     if mode == "monolithic":
@@ -260,19 +261,54 @@ def predecessor(problem: Problem, components: Mapping[str, Interface],
     if mode == "coarsening":
         from redax.coarsening import CoarseningPre, greedy_quantization
 
-        budget = max_nodes or 100_000
-        return CoarseningPre(DecompCPre(comps, pairs, control), greedy_quantization(budget),
-                             max_nodes=budget)
+        budget = NodeBudget(max_nodes or 100_000)
+        pre = CoarseningPre(DecompCPre(comps, pairs, control), greedy_quantization(),
+                            max_nodes=budget.value, condition=budget.exceeded)
+        pre.budget = budget
+        return pre
     raise SynthesisError(f"unknown predecessor mode {mode!r}; use monolithic, decomposed or "
                          "coarsening")
 
 
+class NodeBudget:
+    """A node budget that a schedule can raise while a game runs."""
+
+    def __init__(self, value: int) -> None:
+        self.value = int(value)
+
+    def exceeded(self, z: Interface) -> bool:
+        return z.nodes > self.value
+
+
+def node_schedule(start: int, stop: int, steps: int) -> list[int]:
+    """Node budgets growing geometrically from `start` to `stop` over `steps` iterations, then
+    staying at `stop` (the paper's lander: 10^5 up to 10^6)."""
+    if steps <= 1:
+        return [stop]
+    ratio = (stop / start) ** (1.0 / (steps - 1))
+    return [int(round(start * ratio**k)) for k in range(steps)]
+
+
 def synthesize(problem: Problem, components: Mapping[str, Interface], *,
                mode: str = "decomposed", steps: int | None = None, max_nodes: int | None = None,
-               progress: bool = False, time_budget: float | None = None,
+               budgets: Sequence[int] | None = None, progress: bool = False,
+               time_budget: float | None = None,
                callback: Callable[[Any], None] | None = None) -> GameResult:
-    """Run the reach (or, with avoid boxes, reach-avoid) game of `problem`."""
-    pre = predecessor(problem, components, mode, max_nodes)
+    """Run the reach (or, with avoid boxes, reach-avoid) game of `problem`.
+
+    With `mode="coarsening"`, `budgets[k]` is the node budget of iteration k + 1 (the last one
+    holds afterwards); otherwise the budget is `max_nodes` throughout.
+    """
+    pre = predecessor(problem, components, mode, budgets[0] if budgets else max_nodes)
     target, safe = problem.target(), problem.safe()
     game = ReachGame(pre, target) if safe is None else ReachAvoidGame(pre, target, safe)
-    return game.run(steps=steps, progress=progress, time_budget=time_budget, callback=callback)
+    hook = callback
+    if budgets and mode == "coarsening":
+        plan = list(budgets)
+
+        def hook(record: Any) -> None:
+            pre.max_nodes = pre.budget.value = plan[min(record.step, len(plan) - 1)]
+            if callback is not None:
+                callback(record)
+
+    return game.run(steps=steps, progress=progress, time_budget=time_budget, callback=hook)

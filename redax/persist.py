@@ -102,6 +102,9 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp makes 0600 files; save like open() would
         os.replace(tmp_path, path)
     except BaseException:
         if os.path.exists(tmp_path):

@@ -68,7 +68,9 @@ def plot_set(z: Interface, xvar: str, yvar: str, fixed: dict[str, float] | None 
     if label:
         from matplotlib.patches import Patch
 
-        handles = list(ax.get_legend_handles_labels()[0]) + [Patch(color=color, label=label)]
+        handles = [h for h in getattr(ax, "_redax_handles", []) if h.get_label() != label]
+        handles.append(Patch(color=color, alpha=alpha, label=label))
+        ax._redax_handles = handles
         ax.legend(handles=handles, loc="upper right", fontsize="small")
     ax.set_xlabel(xvar)
     ax.set_ylabel(yvar)

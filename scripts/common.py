@@ -1,0 +1,127 @@
+"""What the synthesize-then-rollout programs share: timing, summaries, figures, exit codes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+
+
+class Stopwatch:
+    """Named wall-clock durations, in seconds."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def time(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t0
+
+
+def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
+    """Flags every program takes."""
+    parser.add_argument("--out", default=default_out,
+                        help="output folder for summary.json, the controller and the figures "
+                             f"(default: {default_out})")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the samplers, the over-approximator and the initial "
+                             "states; the same seed prints the same numbers (default: 0)")
+    parser.add_argument("--episodes", type=int, default=200,
+                        help="closed-loop episodes from random winning states (default: 200)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="cap on game iterations (default: run to the fixed point)")
+    parser.add_argument("--executor", default="auto",
+                        choices=["auto", "serial", "process", "thread"],
+                        help="where sampling runs: in-process for small jobs and a process pool "
+                             "for large ones (auto), or forced (default: auto)")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="hide the tqdm progress bars")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="skip the PNG figures (faster)")
+
+
+def write_summary(out: str, summary: dict[str, Any]) -> str:
+    """Write `summary.json` in `out` (numpy values become plain JSON)."""
+    os.makedirs(out, exist_ok=True)
+    path = os.path.join(out, "summary.json")
+    with open(path, "w") as fh:
+        json.dump(_plain(summary), fh, indent=2, sort_keys=True)
+    return path
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def print_summary(summary: dict[str, Any], files: list[str]) -> None:
+    """The one-screen text summary."""
+    cl = summary["closed_loop"]
+    lines = [
+        f"system               {summary['system']}",
+        f"abstraction          {summary['abstraction']['sampler']} / "
+        f"{summary['abstraction']['overapprox']} ({'sound' if summary['sound'] else 'EMPIRICAL'})",
+        f"states in grid       {summary['states_total']:,}",
+        f"target states        {summary['target_states']:,}",
+        f"winning states       {summary['winning_states']:,}",
+        f"game steps           {summary['game_steps']} "
+        f"({'fixed point' if summary['fixed_point'] else 'step cap / interrupted'})",
+        f"BDD nodes            {summary['bdd_nodes']:,} (winning set), "
+        f"{summary['dynamics_nodes']:,} (dynamics)",
+        f"abstraction          {summary['abstraction_seconds']:.2f} s",
+        f"synthesis            {summary['synthesis_seconds']:.2f} s",
+        f"closed loop          {cl['successes']}/{cl['episodes']} reached the target "
+        f"(success rate {cl['success_rate']:.3f}, mean {cl['mean_steps'] or 0:.1f} steps)",
+    ]
+    if cl.get("failure_reasons"):
+        lines.append(f"failures             {cl['failure_reasons']}")
+    lines.append("files                " + ", ".join(files))
+    print("\n".join(lines))
+
+
+def closed_loop_summary(report: Any) -> dict[str, Any]:
+    """The closed-loop part of `summary.json` from a `ValidationReport`."""
+    reasons: dict[str, int] = {}
+    for f in report.failures:
+        reasons[f.reason] = reasons.get(f.reason, 0) + 1
+    mean = report.mean_steps_to_target
+    return {
+        "episodes": report.episodes,
+        "successes": report.successes,
+        "success_rate": report.success_rate,
+        "mean_steps": None if np.isnan(mean) else mean,
+        "max_steps": max(report.steps_to_target) if report.steps_to_target else None,
+        "all_met_spec": report.all_met_spec,
+        "failure_reasons": reasons,
+    }
+
+
+def exit_code(summary: dict[str, Any], require_success: float | None) -> int:
+    """Non-zero when nothing was won or the closed loop fell short of `require_success`."""
+    if summary["winning_states"] <= summary["target_states"]:
+        print("FAILED: the winning set is no larger than the target", file=sys.stderr)
+        return 2
+    rate = summary["closed_loop"]["success_rate"]
+    if require_success is not None and rate < require_success:
+        print(f"FAILED: closed-loop success rate {rate:.3f} < required {require_success}",
+              file=sys.stderr)
+        return 3
+    return 0

@@ -1,0 +1,160 @@
+"""Synthesize a controller for the paper's Dubins vehicle, then roll it out in redax/Dubins-v0.
+
+Pipeline: sample the simulator into the decomposed interfaces F_x, F_y, F_theta (shared
+refinement of input-output boxes), run the reach game Z_{k+1} = cpre(Z_k) | T with
+cpre = ihide(u, ohide(x+, comp(F, Z))) (decomposed by default), save the controller, refine it
+to a continuous policy and validate it in closed loop from random winning states.
+
+Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png, trace.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import gymnasium
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import (  # noqa: E402
+    Stopwatch,
+    add_common_flags,
+    closed_loop_summary,
+    exit_code,
+    print_summary,
+    write_summary,
+)
+
+import envs  # noqa: E402,F401  (registers redax/Dubins-v0)
+from controllers import ControllerPolicy, validate  # noqa: E402
+from controllers.problems import (  # noqa: E402
+    abstract_problem,
+    dubins_problem,
+    dubins_sound,
+    synthesize,
+)
+from envs import DubinsSimulator  # noqa: E402
+from redax.overapprox import Empirical  # noqa: E402
+from redax.persist import save_controller  # noqa: E402
+from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids  # noqa: E402
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bits", type=int, default=7,
+                   help="bits per state dimension: a (2^bits)^3 grid (default: 7, the paper's)")
+    p.add_argument("--sampler", choices=["exhaustive", "random", "shifted"], default="exhaustive",
+                   help="exhaustive traversal of every input cell, random boxes (the paper's "
+                        "experiment), or two coarse shifted grids (default: exhaustive)")
+    p.add_argument("--samples", type=int, default=15000,
+                   help="number of random boxes per interface, with --sampler random "
+                        "(default: 15000)")
+    p.add_argument("--width", type=float, default=0.04,
+                   help="random box width as a fraction of each dimension (default: 0.04)")
+    p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
+                   help="sound interval arithmetic, or empirical bounding boxes of simulated "
+                        "points (default: sound)")
+    p.add_argument("--margin", type=float, default=0.01,
+                   help="absolute inflation of empirical boxes (default: 0.01)")
+    p.add_argument("--pre", choices=["decomposed", "monolithic", "coarsening"],
+                   default="decomposed",
+                   help="controlled predecessor: decomposed (never composes F), monolithic "
+                        "(composes F first), or decomposed with greedy coarsening of Z "
+                        "(default: decomposed)")
+    p.add_argument("--max-nodes", type=int, default=3000,
+                   help="BDD node budget of Z for --pre coarsening (default: 3000)")
+    p.add_argument("--obstacle", type=float, nargs=4, action="append", default=[],
+                   metavar=("PX_LO", "PX_HI", "PY_LO", "PY_HI"),
+                   help="an obstacle box to avoid (repeatable): turns the game into reach-avoid")
+    p.add_argument("--require-success", type=float, default=None,
+                   help="exit non-zero when the closed-loop success rate is below this")
+    add_common_flags(p, default_out="out/dubins")
+    return p.parse_args(argv)
+
+
+def make_sampler(args: argparse.Namespace):
+    if args.sampler == "random":
+        return RandomBoxes(args.samples, args.width, seed=args.seed)
+    if args.sampler == "shifted":
+        return ShiftedGrids()
+    return Exhaustive()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    watch = Stopwatch()
+    obstacles = [((a, b), (c, d)) for a, b, c, d in args.obstacle]
+    problem = dubins_problem(args.bits, obstacles=obstacles)
+    sim = DubinsSimulator()
+    overapprox = dubins_sound() if args.overapprox == "sound" else Empirical(
+        k=8, margin=args.margin)
+    progress = not args.no_progress
+    with watch.time("abstraction"):
+        comps = abstract_problem(problem, sim, make_sampler(args), overapprox,
+                                 executor=args.executor, seed=args.seed, progress=progress)
+    with watch.time("synthesis"):
+        result = synthesize(problem, comps, mode=args.pre, steps=args.steps,
+                            max_nodes=args.max_nodes, progress=progress)
+    controller = result.controller
+    os.makedirs(args.out, exist_ok=True)
+    meta = next(iter(comps.values())).meta
+    ctrl_path = os.path.join(args.out, "controller.redax")
+    save_controller(ctrl_path, controller, system="dubins", env_id=problem.env_id,
+                    env_kwargs=problem.env_kwargs, abstraction=meta, game_steps=result.steps,
+                    period=problem.period)
+    env = gymnasium.make(problem.env_id, **problem.env_kwargs)
+    policy = ControllerPolicy(controller, action_map=problem.action_of,
+                              action_space=env.action_space)
+    with watch.time("rollout"):
+        report = validate(env, policy, episodes=args.episodes, max_steps=max(result.steps, 1),
+                          seed=args.seed, winning=controller)
+    target_states = problem.target().count()
+    summary = {
+        "system": "dubins",
+        "states_total": problem.states_total,
+        "target_states": target_states,
+        "winning_states": result.trace[-1].states if result.trace else target_states,
+        "game_steps": result.steps,
+        "fixed_point": result.fixed_point,
+        "abstraction_seconds": watch.seconds["abstraction"],
+        "synthesis_seconds": watch.seconds["synthesis"],
+        "rollout_seconds": watch.seconds["rollout"],
+        "bdd_nodes": result.winning.nodes,
+        "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
+        "sound": bool(meta.get("sound", False)),
+        "abstraction": {"sampler": args.sampler, "overapprox": args.overapprox,
+                        "bits": args.bits, "samples": {k: c.meta.get("samples")
+                                                       for k, c in comps.items()}},
+        "predecessor": args.pre,
+        "obstacles": args.obstacle,
+        "closed_loop": closed_loop_summary(report),
+        "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds}
+                  for r in result.trace],
+    }
+    files = [ctrl_path, write_summary(args.out, summary)]
+    if not args.no_figures:
+        files += figures(args.out, problem, result, report)
+    print_summary(summary, files)
+    return exit_code(summary, args.require_success)
+
+
+def figures(out: str, problem, result, report) -> list[str]:
+    """The winning set in theta slices, closed-loop trajectories over it, the game trace."""
+    from controllers import plot_validation
+    from redax.plot import plot_slices, plot_trace
+
+    paths = [os.path.join(out, n) for n in ("winning_set.png", "trajectories.png", "trace.png")]
+    thetas = [-np.pi / 2, 0.0, np.pi / 2, np.pi - 1e-9]
+    plot_slices(result.winning, "px", "py", "theta", thetas, target=problem.target(),
+                path=paths[0])
+    plot_validation(report, result.controller, "px", "py", path=paths[1])
+    plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace], path=paths[2],
+               title="Dubins reach game")
+    return paths
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,159 @@
+"""Synthesize a controller for the pymunk lunar lander, then roll it out in redax/LunarLander-v0.
+
+Pipeline (paper, appendix "Lunar Lander"): sample the real pymunk simulator over a 9-frame period
+into six interfaces with heterogeneous bits (F_px, F_py, F_vx, F_vy, F_theta, F_omega) using two
+coarse shifted grids and the EMPIRICAL over-approximator (bounding boxes of simulated corners,
+centres and random points, inflated), run the reach game with the decomposed predecessor
+(greedy coarsening with a node budget growing from 10^5 to 10^6 for --preset paper), save the
+controller, and validate the policy in closed loop, holding each action for the period.
+
+Default objective: reach px in [-.1, .1], py in [.05, .15], theta in [-.15, .15],
+vy in [-.2, .3] (just above the pad, upright, slow) while staying in the region of interest.
+
+Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png, trace.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import gymnasium
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import (  # noqa: E402
+    Stopwatch,
+    add_common_flags,
+    closed_loop_summary,
+    exit_code,
+    print_summary,
+    write_summary,
+)
+
+import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
+from controllers import ControllerPolicy, HoldAction, plot_validation, validate  # noqa: E402
+from controllers.problems import (  # noqa: E402
+    LANDER_PRESETS,
+    abstract_problem,
+    lander_empirical,
+    lander_problem,
+    node_schedule,
+    synthesize,
+)
+from envs import LanderSimulator, paper_to_action  # noqa: E402
+from redax.persist import save_controller  # noqa: E402
+from redax.plot import plot_slices, plot_trace  # noqa: E402
+from redax.samplers import Exhaustive, ShiftedGrids  # noqa: E402
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", choices=sorted(LANDER_PRESETS), default="small",
+                   help="bits per variable: 'small' (minutes on 2 cores; used by the tests) or "
+                        "'paper' (256x256x64x64x32x16, about 137 billion states) "
+                        "(default: small)")
+    p.add_argument("--period", type=int, default=9,
+                   help="frames per controller step (zero-order hold) (default: 9)")
+    p.add_argument("--sampler", choices=["shifted", "exhaustive"], default="shifted",
+                   help="two coarse shifted grids (the paper's), or every input cell "
+                        "(default: shifted)")
+    p.add_argument("--k", type=int, default=4,
+                   help="random interior points per box besides corners and centre (default: 4)")
+    p.add_argument("--relative-margin", type=float, default=0.05,
+                   help="inflate each empirical box by this fraction of its width "
+                        "(default: 0.05)")
+    p.add_argument("--pre", choices=["decomposed", "coarsening"], default=None,
+                   help="decomposed predecessor, or decomposed with greedy coarsening under a "
+                        "node budget (default: decomposed for small, coarsening for paper)")
+    p.add_argument("--min-nodes", type=int, default=100_000,
+                   help="first node budget of the coarsening schedule (default: 10^5)")
+    p.add_argument("--max-nodes", type=int, default=1_000_000,
+                   help="last node budget of the coarsening schedule (default: 10^6)")
+    p.add_argument("--engine-noise", type=float, default=0.0,
+                   help="engine dispersion in the closed-loop environment, as a robustness "
+                        "check (default: 0, as abstracted)")
+    p.add_argument("--require-success", type=float, default=None,
+                   help="exit non-zero when the closed-loop success rate is below this")
+    add_common_flags(p, default_out="out/lunar_lander")
+    args = p.parse_args(argv)
+    if args.pre is None:
+        args.pre = "coarsening" if args.preset == "paper" else "decomposed"
+    if args.steps is None and args.preset == "paper":
+        args.steps = 25
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    watch = Stopwatch()
+    progress = not args.no_progress
+    problem = lander_problem(paper_to_action, args.preset, args.period)
+    sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
+    overapprox = lander_empirical(k=args.k, relative=args.relative_margin)
+    with watch.time("abstraction"):
+        comps = abstract_problem(problem, LanderSimulator(), sampler, overapprox,
+                                 executor=args.executor, seed=args.seed, progress=progress)
+    budgets = node_schedule(args.min_nodes, args.max_nodes, 11) if args.pre == "coarsening" \
+        else None
+    with watch.time("synthesis"):
+        result = synthesize(problem, comps, mode=args.pre, steps=args.steps, budgets=budgets,
+                            progress=progress)
+    controller = result.controller
+    os.makedirs(args.out, exist_ok=True)
+    meta = next(iter(comps.values())).meta
+    ctrl_path = os.path.join(args.out, "controller.redax")
+    env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
+    save_controller(ctrl_path, controller, system="lunar_lander", env_id=problem.env_id,
+                    env_kwargs=env_kwargs, abstraction=meta, game_steps=result.steps,
+                    period=problem.period, preset=args.preset)
+    env = HoldAction(gymnasium.make(problem.env_id, **env_kwargs), problem.period)
+    policy = ControllerPolicy(controller, action_map=problem.action_of,
+                              action_space=env.action_space)
+    with watch.time("rollout"):
+        report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
+                          seed=args.seed, winning=controller)
+    target_states = problem.target().count()
+    summary = {
+        "system": "lunar_lander",
+        "preset": args.preset,
+        "period": problem.period,
+        "states_total": problem.states_total,
+        "target_states": target_states,
+        "winning_states": result.trace[-1].states if result.trace else target_states,
+        "game_steps": result.steps,
+        "fixed_point": result.fixed_point,
+        "abstraction_seconds": watch.seconds["abstraction"],
+        "synthesis_seconds": watch.seconds["synthesis"],
+        "rollout_seconds": watch.seconds["rollout"],
+        "bdd_nodes": result.winning.nodes,
+        "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
+        "sound": bool(meta.get("sound", False)),
+        "abstraction": {"sampler": args.sampler, "overapprox": repr(overapprox),
+                        "bits": LANDER_PRESETS[args.preset],
+                        "samples": {k: c.meta.get("samples") for k, c in comps.items()},
+                        "simulated_points": {k: c.meta.get("simulated_points")
+                                             for k, c in comps.items()}},
+        "predecessor": args.pre,
+        "engine_noise": args.engine_noise,
+        "closed_loop": closed_loop_summary(report),
+        "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds,
+                   "coarsened": r.coarsened} for r in result.trace],
+    }
+    files = [ctrl_path, write_summary(args.out, summary)]
+    if not args.no_figures:
+        paths = [os.path.join(args.out, n)
+                 for n in ("winning_set.png", "trajectories.png", "trace.png")]
+        plot_slices(result.winning, "px", "py", "vy", [-0.5, 0.0, 0.25],
+                    target=problem.target(), path=paths[0])
+        plot_validation(report, controller, "px", "py", path=paths[1])
+        plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
+                   path=paths[2], title=f"lunar lander reach game ({args.preset})")
+        files += paths
+    print_summary(summary, files)
+    return exit_code(summary, args.require_success)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
