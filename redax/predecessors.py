@@ -219,7 +219,10 @@ class DecompCPre(Predecessor):
     """The decomposed controlled predecessor over an acyclic set of component interfaces.
 
     `elim_order` (components or their indices) must list every component after all components
-    it feeds (a reverse topological order); the default is the reverse of `topological`.
+    it feeds (a reverse topological order). The default is greedy: among the components whose
+    consumers are all eliminated, take the one whose next states are read as current states by
+    the most other components (so shared states like a heading are replaced first; on the
+    Dubins system this order is ~35x faster than the worst one), ties to the later component.
     """
 
     def __init__(self, components: Sequence[Interface], states: StatePairs,
@@ -232,7 +235,7 @@ class DecompCPre(Predecessor):
             if c.mgr is not comps[0].mgr:
                 raise SignatureMismatchError(f"components {comps[0]} and {c} use different "
                                              "managers")
-        topo = topological(comps)  # refuses shared outputs and feedback
+        topological(comps)  # refuses shared outputs and feedback
         outputs: dict[str, Space] = {}
         inputs: dict[str, Space] = {}
         for c in comps:
@@ -250,7 +253,7 @@ class DecompCPre(Predecessor):
                                               "the components")
         self.mgr = comps[0].mgr
         self.components = comps
-        self.order = self._order(comps, topo, elim_order)
+        self.order = self._order(comps, elim_order, dict(self.states))
         self.state_spaces = {x: inputs[x] for x, _ in self.states}
         self.control_spaces = {u: inputs[u] for u in self.control}
         self.prec = {v: max(c.prec.get(v, 0) for c in comps)
@@ -261,10 +264,10 @@ class DecompCPre(Predecessor):
         self._nb: Node | None = None
 
     @staticmethod
-    def _order(comps: list[Interface], topo: list[Interface],
-               elim_order: Sequence[Interface | int] | None) -> list[Interface]:
+    def _order(comps: list[Interface], elim_order: Sequence[Interface | int] | None,
+               pairs: Mapping[str, str]) -> list[Interface]:
         if elim_order is None:
-            return topo[::-1]
+            return _default_order(comps, pairs)
         order: list[Interface] = []
         for e in elim_order:
             if isinstance(e, int):
@@ -305,3 +308,22 @@ class DecompCPre(Predecessor):
         index = {id(c): k for k, c in enumerate(self.components)}
         order = [index[id(c)] for c in self.order]
         return DecompCPre(comps, self.states, self.control, elim_order=order)
+
+
+def _default_order(comps: list[Interface], pairs: Mapping[str, str]) -> list[Interface]:
+    """Greedy reverse topological order (see `DecompCPre`)."""
+    current = {xn: x for x, xn in pairs.items()}
+
+    def score(k: int) -> int:
+        reads = {current[o] for o in comps[k].outputs if o in current}
+        return sum(1 for j, c in enumerate(comps) if j != k and reads & set(c.inputs))
+
+    left = list(range(len(comps)))
+    order: list[Interface] = []
+    while left:
+        ready = [k for k in left if not any(set(comps[k].outputs) & set(comps[j].inputs)
+                                            for j in left if j != k)]
+        best = max(ready, key=lambda k: (score(k), k))
+        order.append(comps[best])
+        left.remove(best)
+    return order

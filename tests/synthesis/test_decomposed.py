@@ -103,3 +103,12 @@ def test_decomposed_needs_every_next_state_produced() -> None:
     a = relation(mgr, ["x1", "x2", "u"], ["x1n"], rng)
     with pytest.raises(UnknownVariableError, match="x2n"):
         DecompCPre([a], STATES, ["u"])
+
+
+def test_default_order_replaces_shared_states_first() -> None:
+    _, _, comps = _build("parallel", 0, 0.2)
+    # comps[0] produces x1n and comps[1] reads x1: comps[0] goes first
+    assert DecompCPre(comps, STATES, ["u"]).order == comps
+    assert DecompCPre(comps[::-1], STATES, ["u"]).order == comps
+    _, _, chain = _build("deep_chain", 0, 0.2)
+    assert DecompCPre(chain, STATES, ["u"]).order == chain[::-1]  # downstream first
