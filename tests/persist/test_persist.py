@@ -1,0 +1,152 @@
+"""Saving and loading interfaces and controllers: round trips, fresh processes, bad files."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from controllers import ControllerPolicy
+from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
+from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
+from redax.persist import load_controller, load_interface, save_controller, save_interface
+from redax.samplers import Exhaustive
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+@pytest.fixture(scope="module")
+def dubins_controller():
+    """A sound 5-bit Dubins reach controller."""
+    from envs import DubinsSimulator
+
+    problem = dubins_problem(5)
+    comps = abstract_problem(problem, DubinsSimulator(), Exhaustive(), dubins_sound(),
+                             executor="serial")
+    result = synthesize(problem, comps)
+    assert result.fixed_point and len(result.controller.levels) > 2
+    return problem, result.controller
+
+
+def _sample_interface(mgr: Manager) -> Interface:
+    x = DynamicCover(0.0, 16.0)
+    u = EmbeddedGrid(3, -1.0, 1.0)
+    a = Interface.io_box(mgr, {"x": x, "u": u}, {"y": x}, {"x": (2, 9), "u": (0, 0)},
+                         {"y": (3, 4.5)}, bits={"x": 4, "y": 5})
+    b = Interface.io_box(mgr, {"x": x, "u": u}, {"y": x}, {"x": (7, 12), "u": (-1, 1)},
+                         {"y": (4, 8)}, bits={"x": 4, "y": 5})
+    return a | b
+
+
+def test_interface_round_trip_same_and_fresh_manager(tmp_path):
+    mgr = Manager()
+    f = _sample_interface(mgr)
+    f.meta["sampler"] = "hand-made"
+    path = tmp_path / "f.redax"
+    save_interface(path, f, note="two overlapping boxes")
+    again = load_interface(path, mgr)
+    assert again == f
+    fresh = load_interface(path)
+    assert fresh.mgr is not mgr
+    assert fresh.prec == f.prec and set(fresh.inputs) == {"x", "u"}
+    # u = 0: x cells 2..11 (both boxes); u = +-1: x cells 7..11 (the second box only)
+    assert fresh.count_nb() == f.count_nb() == 10 + 2 * 5
+    assert fresh.meta["sampler"] == "hand-made"
+
+
+def test_interface_loads_in_a_fresh_process(tmp_path):
+    mgr = Manager()
+    f = _sample_interface(mgr)
+    path = tmp_path / "f.redax"
+    save_interface(path, f)
+    code = ("import sys; from redax.persist import load_interface; "
+            "f = load_interface(sys.argv[1]); print(f.count_nb(), f.nodes)")
+    out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                         text=True, check=True, cwd=ROOT)
+    assert out.stdout.split() == [str(f.count_nb()), str(f.nodes)]
+
+
+def test_controller_round_trip_gives_the_same_decisions(tmp_path, dubins_controller):
+    problem, ctrl = dubins_controller
+    path = tmp_path / "c.redax"
+    save_controller(path, ctrl, system="dubins", period=1)
+    loaded = load_controller(path)
+    assert loaded.meta == {"system": "dubins", "period": 1}
+    assert loaded.kind == ctrl.kind and loaded.prec == ctrl.prec
+    assert np.array_equal(loaded.allowed_table(), ctrl.allowed_table())
+    assert np.array_equal(loaded.level_table(), ctrl.level_table())
+    rng = np.random.default_rng(1)
+    obs = np.column_stack([rng.uniform(-2, 2, 500), rng.uniform(-2, 2, 500),
+                           rng.uniform(-np.pi, np.pi, 500)])
+    p1 = ControllerPolicy(ctrl, action_map=problem.action_of, choice="first",
+                          on_outside="fallback", fallback_action=np.zeros(2))
+    p2 = ControllerPolicy(loaded, action_map=problem.action_of, choice="first",
+                          on_outside="fallback", fallback_action=np.zeros(2))
+    assert np.array_equal(p1(obs), p2(obs))
+    assert p1.is_winning(obs).sum() > 20  # 5 bits: about 7% of the domain is winning
+
+
+def test_truncated_file_is_rejected(tmp_path):
+    f = _sample_interface(Manager())
+    path = tmp_path / "f.redax"
+    save_interface(path, f)
+    text = path.read_text()
+    path.write_text(text[: len(text) // 3])
+    with pytest.raises(PersistError, match="truncated or corrupt"):
+        load_interface(path)
+
+
+def test_corrupt_file_is_rejected_by_its_checksum(tmp_path):
+    f = _sample_interface(Manager())
+    path = tmp_path / "f.redax"
+    save_interface(path, f)
+    doc = json.loads(path.read_text())
+    doc["variables"]["x"]["ub"] = 32.0
+    path.write_text(json.dumps(doc))
+    with pytest.raises(PersistError, match="checksum"):
+        load_interface(path)
+
+
+def test_incompatible_files_are_rejected(tmp_path, dubins_controller):
+    _, ctrl = dubins_controller
+    path = tmp_path / "c.redax"
+    save_controller(path, ctrl)
+    with pytest.raises(PersistError, match="holds a 'controller', not a 'interface'"):
+        load_interface(path)
+    doc = json.loads(path.read_text())
+    doc["format_version"] = 99
+    path.write_text(json.dumps(doc))
+    with pytest.raises(PersistError, match="format version 99"):
+        load_controller(path)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"hello": "world"}))
+    with pytest.raises(PersistError, match="not a redax file"):
+        load_controller(other)
+    with pytest.raises(PersistError, match="cannot read"):
+        load_controller(tmp_path / "missing.redax")
+
+
+def test_saving_is_atomic(tmp_path, monkeypatch):
+    """A save that dies before its final rename leaves the previous file intact and no
+    temporary file behind."""
+    import redax.persist as persist
+
+    mgr = Manager()
+    f = _sample_interface(mgr)
+    path = tmp_path / "f.redax"
+    save_interface(path, f)
+    before = path.read_bytes()
+
+    def crash(src, dst):
+        raise OSError("power cut")
+
+    monkeypatch.setattr(persist.os, "replace", crash)
+    g = Interface.box_sink(mgr, {"x": f.inputs["x"]}, {"x": (0, 3)}, bits={"x": 4})
+    with pytest.raises(OSError, match="power cut"):
+        save_interface(path, g)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.redax"]
