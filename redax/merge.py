@@ -69,7 +69,7 @@ def product_bdds(mgr: Manager, axes: Sequence[Axis], lo: np.ndarray, hi: np.ndar
     """Per row, the conjunction over the variables of its range BDDs (memoized per row)."""
     if not axes:
         return [mgr.true] * len(lo)
-    rows, inverse = np.unique(np.concatenate([lo, hi], axis=1), axis=0, return_inverse=True)
+    rows, inverse = unique_rows(np.concatenate([lo, hi], axis=1))
     k = len(axes)
     ranges = [RangeBDDs(mgr, a) for a in axes]
     distinct = []
@@ -115,20 +115,40 @@ def _cover(ins: Sequence[Axis], in_lo: np.ndarray, in_hi: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray]:
     """All (sample, fine cell) pairs: sample ids and flat cell indices (C order over ins)."""
     n = len(in_lo)
-    m = np.array([a.ncells for a in ins], dtype=np.int64)
+    m = [a.ncells for a in ins]
+    strides = [math.prod(m[v + 1:]) for v in range(len(ins))]
     length = in_hi - in_lo + 1
     count = np.prod(length, axis=1) if len(ins) else np.ones(n, np.int64)
     sid = np.repeat(np.arange(n), count)
-    r = np.arange(len(sid), dtype=np.int64) - np.repeat(np.cumsum(count) - count, count)
-    flat = np.zeros(len(sid), dtype=np.int64)
-    stride = 1
-    for v in range(len(ins) - 1, -1, -1):
-        lv = length[sid, v]
-        digit = r % lv
-        r //= lv
-        flat += ((in_lo[sid, v] + digit) % m[v]) * stride
-        stride *= int(m[v])
+    base = in_lo @ np.array(strides, dtype=np.int64) if len(ins) else np.zeros(n, np.int64)
+    flat = base[sid]
+    varying = [v for v in range(len(ins)) if np.any(length[:, v] > 1)]
+    if varying:
+        r = np.arange(len(sid), dtype=np.int64) - np.repeat(np.cumsum(count) - count, count)
+        for v in reversed(varying):
+            r, digit = np.divmod(r, length[sid, v])
+            if ins[v].periodic:  # lo + digit < 2m: wrap by one subtraction
+                digit = np.where(in_lo[sid, v] + digit >= m[v], digit - m[v], digit)
+            flat += digit * strides[v]
     return sid, flat
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`np.unique(rows, axis=0, return_inverse=True)` for small integers, through one int64
+    key per row (much faster than sorting rows)."""
+    if rows.shape[1] == 0 or len(rows) == 0:
+        distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
+        return distinct, inverse.reshape(-1)
+    base = rows.min(axis=0)
+    span = rows.max(axis=0) - base + 1
+    if np.sum(np.log2(span.astype(float))) > 62:
+        distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
+        return distinct, inverse.reshape(-1)
+    key = np.zeros(len(rows), dtype=np.int64)
+    for c in range(rows.shape[1]):
+        key = key * span[c] + (rows[:, c] - base[c])
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    return rows[first], inverse.reshape(-1)
 
 
 def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi: np.ndarray,
@@ -159,8 +179,13 @@ def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi
 
 def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[np.ndarray,
                                                                                 list[str]]:
-    """Re-index a table over cell indices (C order over ins) by input codes, bits in level
-    order; unused codes get leaf 0."""
+    """Re-index a table over cell indices (C order over ins) by input codes (unused codes get
+    leaf 0), flattened so that the last axis is the bit to expand first.
+
+    Any expansion order gives the same BDD (`ite` is exact whatever the variable order); the
+    cost is one `ite` per distinct sub-table, so bits on which the table rarely depends are
+    expanded first (then the deepest level first).
+    """
     shape = [a.ncells for a in ins]
     t = np.pad(table.reshape(shape), [(0, 1)] * len(ins))  # a slab of zeros for unused codes
     gather = []
@@ -170,9 +195,12 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[n
         gather.append(np.where((idx >= 0) & (idx < a.ncells), idx, a.ncells))
     t = t[np.ix_(*gather)] if ins else t
     bits = [b for a in ins for b in mgr.bits(a.name, a.bits)]
-    order = sorted(range(len(bits)), key=lambda k: mgr.level_of(bits[k]))
-    t = t.reshape((2,) * len(bits)).transpose(order).reshape(-1)
-    return t, [bits[k] for k in order]
+    t = t.reshape((2,) * len(bits))
+    same = [np.count_nonzero(np.take(t, 0, axis=k) == np.take(t, 1, axis=k))
+            for k in range(len(bits))]
+    first = sorted(range(len(bits)), key=lambda k: (-same[k], -mgr.level_of(bits[k])))
+    order = first[::-1]
+    return t.transpose(order).reshape(-1), [bits[k] for k in order]
 
 
 def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: np.ndarray,
@@ -193,8 +221,8 @@ def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: 
     nodes = [mgr.false]
     if live.any():
         rows = np.stack([x[live] for pair in cols for x in pair], axis=1)
-        distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
-        leaves[live] = inverse.reshape(-1) + 1
+        distinct, inverse = unique_rows(rows)
+        leaves[live] = inverse + 1
         ranges = [RangeBDDs(mgr, a) for a in outs]
         k = len(outs)
         for row in distinct.tolist():
@@ -204,14 +232,13 @@ def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: 
             nodes.append(node)
     table, bits = _code_order(mgr, ins, leaves)
     ite = mgr.raw.ite  # the hot loop: one call per distinct sub-table
-    for bit in reversed(bits):  # Shannon expansion on the deepest remaining bit
+    for bit in reversed(bits):  # Shannon expansion on the last axis
         pairs = table.reshape(-1, 2)
         key = pairs[:, 0] * len(nodes) + pairs[:, 1]
         uniq, inverse = np.unique(key, return_inverse=True)
         var = mgr.var(bit)
-        nxt = []
-        for low, high in zip((uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist(),
-                             strict=True):
-            nxt.append(nodes[low] if low == high else ite(var, nodes[high], nodes[low]))
+        low, high = (uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist()
+        nxt = [nodes[a] if a == b else ite(var, nodes[b], nodes[a])
+               for a, b in zip(low, high, strict=True)]
         nodes, table = nxt, inverse.reshape(-1)
     return nodes[int(table[0])], bool((covered & empty).any())

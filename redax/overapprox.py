@@ -127,29 +127,38 @@ class Empirical:
     """Bounding box of simulated successors of corners, centre and `k` interior points per box,
     inflated by `margin` (absolute, scalar or per state) plus `relative` times its own width.
 
-    With `corners=False` only the centre and the random points are simulated (for high
-    dimensions, where 2^d corners per box cost too much). Periodic successors are unwrapped
-    next to the box centre's successor before taking the bounding box.
+    With `corners=False` the 2^d corners are skipped (for high dimensions, where they cost too
+    much). With `axes=2` the 2d points `c +- r_j e_j` (centre c, half-widths r) are simulated
+    too and the box also contains the linearized image `f(c) +- sum_j max(|f(c + r_j e_j) -
+    f(c)|, |f(c - r_j e_j) - f(c)|)`, the exact image box of an affine map (and smooth from box
+    to box, so the BDDs stay small); `axes=1` uses the d points `c + r_j e_j` only. Periodic
+    successors are unwrapped next to the box centre's successor before taking the bounding box.
     """
 
     label = "empirical"
     sound = False
 
     def __init__(self, k: int = 8, margin: float | np.ndarray = 0.0, relative: float = 0.0,
-                 corners: bool = True) -> None:
-        if int(k) != k or k < 0 or relative < 0 or np.any(np.asarray(margin) < 0):
-            raise SpaceError(f"Empirical needs k >= 0 and non-negative margins, got {k}, "
-                             f"{margin}, {relative}")
-        self.k, self.margin, self.relative, self.corners = int(k), margin, float(relative), corners
+                 corners: bool = True, axes: int = 0) -> None:
+        if (int(k) != k or k < 0 or relative < 0 or np.any(np.asarray(margin) < 0)
+                or axes not in (0, 1, 2)):
+            raise SpaceError(f"Empirical needs k >= 0, non-negative margins and axes in 0, 1, 2; "
+                             f"got {k}, {margin}, {relative}, {axes}")
+        self.k, self.margin, self.relative = int(k), margin, float(relative)
+        self.corners, self.axes = bool(corners), int(axes)
 
     def points_per_box(self, d: int) -> int:
         """How many points are simulated per box of d states."""
-        return 1 + (1 << d if self.corners else 0) + self.k
+        return 1 + (1 << d if self.corners else 0) + self.axes * d + self.k
 
     def points(self, lo: np.ndarray, hi: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """The (N, P, d) points simulated for each box: centre first, then corners and k random."""
+        """The (N, P, d) points simulated for each box: centre first, then the axis points
+        (c + r_j e_j for all j, then c - r_j e_j), the corners and k random points."""
         n, d = lo.shape
         parts = [0.5 * (lo + hi)[:, None, :]]
+        if self.axes:
+            step = np.eye(d)[None] * (0.5 * (hi - lo))[:, None, :]
+            parts += [parts[0] + step, parts[0] - step][: self.axes]
         if self.corners:
             pattern = np.array(list(itertools.product((0.0, 1.0), repeat=d)))
             parts.append(lo[:, None, :] + pattern[None] * (hi - lo)[:, None, :])
@@ -175,9 +184,15 @@ class Empirical:
             unwrapped = ref[:, None, :] + _wrapdiff(succ - ref[:, None, :], width)
             succ = np.where(per, unwrapped, succ)
         slo, shi = succ.min(axis=1), succ.max(axis=1)
+        if self.axes:
+            dev = np.abs(succ[:, 1:1 + self.axes * d, :] - succ[:, :1, :])  # (N, axes d, d)
+            half = (dev[:, :d] if self.axes == 1 else np.maximum(dev[:, :d], dev[:, d:]))
+            half = half.sum(axis=1)
+            slo = np.minimum(slo, succ[:, 0, :] - half)
+            shi = np.maximum(shi, succ[:, 0, :] + half)
         pad = np.asarray(self.margin, dtype=float) + self.relative * (shi - slo)
         return slo - pad, shi + pad
 
     def __repr__(self) -> str:
         return (f"Empirical(k={self.k}, margin={self.margin}, relative={self.relative}, "
-                f"corners={self.corners})")
+                f"corners={self.corners}, axes={self.axes})")

@@ -245,3 +245,37 @@ def test_lander_interface_from_the_physics_engine():
     f = abstract(mgr, spec, LanderSimulator(), ShiftedGrids(), Empirical(k=2, relative=0.05))
     assert f.meta["sound"] is False and f.meta["samples"] == (8 + 7) * 3
     assert f.count_nb() >= 3 * 12  # all but the edge cells that spin out of [-.6, .6]
+
+
+class Affine:
+    """x+ = A x + b u: the axis design of the empirical bound is exact for it."""
+
+    state_names = ("a", "b", "c")
+    control_names = ("u",)
+    state_bounds = np.array([[-5.0, 5.0]] * 3)
+    control_bounds = np.array([[-1.0, 1.0]])
+    periodic = (False, False, False)
+    A = np.array([[1.0, -0.4, 0.2], [0.3, 0.9, -0.7], [0.0, 0.5, 1.1]])
+
+    def step(self, states, controls, steps=1):
+        x = np.array(states, dtype=float)
+        for _ in range(steps):
+            x = x @ self.A.T + controls * np.array([0.1, 0.0, -0.2])
+        return x
+
+
+@pytest.mark.parametrize("axes", [1, 2])
+def test_axis_design_gives_the_exact_image_box_of_an_affine_map(axes):
+    rng = np.random.default_rng(7)
+    lo = rng.uniform(-1, 0, (30, 3))
+    hi = lo + rng.uniform(0.01, 0.5, (30, 3))
+    u = rng.uniform(-1, 1, (30, 1))
+    emp = Empirical(k=0, corners=False, axes=axes)
+    assert emp.points_per_box(3) == 1 + 3 * axes
+    ylo, yhi = emp.bounds(Affine(), lo, hi, u, 2, seed=0)
+    a2 = Affine.A @ Affine.A
+    c = Affine().step(0.5 * (lo + hi), u, 2)
+    half = (0.5 * (hi - lo)) @ np.abs(a2).T
+    assert np.allclose(ylo, c - half) and np.allclose(yhi, c + half)
+    corners = Empirical(k=0, corners=True).bounds(Affine(), lo, hi, u, 2, seed=0)
+    assert np.allclose(corners[0], ylo) and np.allclose(corners[1], yhi)
