@@ -180,19 +180,25 @@ class ControllerPolicy:
 
     def cell_tuple(self, flat: int) -> tuple[int, ...]:
         """Cell indices (one per state) of a flat cell index."""
-        return tuple(int(i) for i in np.unravel_index(flat, self.shape))
+        out = []
+        for stride in self._strides:
+            i, flat = divmod(flat, stride)
+            out.append(i)
+        return tuple(out)
 
     # ------------------------------------------------------------------ per-cell data
-    def _entry(self, flat: int) -> tuple[int, np.ndarray, int]:
-        """(level, allowed input indices, first-best input index) of a cell; level -1 outside
-        the winning set."""
+    def _entry(self, flat: int) -> tuple[int, np.ndarray | None, int]:
+        """(level, allowed input indices, first allowed input index or -1) of a cell; level -1
+        outside the winning set. Dense tables leave the allowed indices None (see `_allowed_of`)."""
         if self.dense:
-            level = int(self._level[flat])
-            return level, np.flatnonzero(self._allowed[flat]), int(self._best[flat])
+            return int(self._level[flat]), None, int(self._best[flat])
         got = self._cache.get(flat)
         if got is None:
             got = self._cache[flat] = self._bdd_entry(flat)
         return got
+
+    def _allowed_of(self, flat: int, entry: tuple[int, np.ndarray | None, int]) -> np.ndarray:
+        return np.flatnonzero(self._allowed[flat]) if entry[1] is None else entry[1]
 
     def _bdd_entry(self, flat: int) -> tuple[int, np.ndarray, int]:
         c = self.controller
@@ -206,9 +212,10 @@ class ControllerPolicy:
         return level, allowed, int(allowed[0]) if len(allowed) else -1
 
     # ------------------------------------------------------------------ decisions
-    def _pick(self, obs_row: np.ndarray, allowed: np.ndarray, best: int) -> int:
+    def _pick(self, obs_row: np.ndarray, flat: int, entry: tuple) -> int:
         if self.choice in ("progress", "first"):
-            return best
+            return entry[2]
+        allowed = self._allowed_of(flat, entry)
         if self.choice == "random":
             return int(allowed[self.rng.integers(len(allowed))])
         candidates = [dict(self.inputs[j]) for j in allowed]
@@ -244,14 +251,15 @@ class ControllerPolicy:
         `input` (the chosen `{u: value}` or None). Batches: use `decide_batch`."""
         obs = np.asarray(observation, dtype=float).reshape(-1)
         flat = self._cell_scalar(obs)
-        level, allowed, best = (-1, None, -1) if flat < 0 else self._entry(flat)
-        if level < 0 or not len(allowed):
+        entry = (-1, None, -1) if flat < 0 else self._entry(flat)
+        level = entry[0]
+        if level < 0 or entry[2] < 0:
             reason = OUT_OF_DOMAIN if flat < 0 else NOT_WINNING
             action = self._outside(obs, reason, flat)
             info = {"fallback": True, "reason": reason, "level": level,
                     "cell": None if flat < 0 else self.cell_tuple(flat), "input": None}
         else:
-            j = self._pick(obs, allowed, best)
+            j = self._pick(obs, flat, entry)
             action = self.actions[j].copy()
             info = {"fallback": False, "reason": None, "level": level,
                     "cell": self.cell_tuple(flat), "input": dict(self.inputs[j])}
@@ -275,15 +283,15 @@ class ControllerPolicy:
                 j = np.where(allowed.any(axis=1), np.argmax(keys, axis=1), -1)
             elif callable(self.choice):
                 for r in np.flatnonzero(j >= 0):
-                    j[r] = self._pick(obs[r], np.flatnonzero(self._allowed[flat[r]]), -1)
+                    j[r] = self._pick(obs[r], int(flat[r]), self._entry(int(flat[r])))
         else:
             level = np.full(n, -1)
             j = np.full(n, -1)
             for r in np.flatnonzero(inside):
-                lv, allowed, best = self._entry(int(flat[r]))
-                level[r] = lv
-                if lv >= 0 and len(allowed):
-                    j[r] = self._pick(obs[r], allowed, best)
+                entry = self._entry(int(flat[r]))
+                level[r] = entry[0]
+                if entry[0] >= 0 and entry[2] >= 0:
+                    j[r] = self._pick(obs[r], int(flat[r]), entry)
         m = self.actions.shape[1]
         actions = np.empty((n, m))
         good = j >= 0
@@ -324,7 +332,8 @@ class ControllerPolicy:
         flat = self._cell_scalar(np.asarray(observation, dtype=float).reshape(-1))
         if flat < 0:
             return np.zeros(0, dtype=np.int64)
-        return self._entry(flat)[1]
+        entry = self._entry(flat)
+        return self._allowed_of(flat, entry) if entry[0] >= 0 else np.zeros(0, dtype=np.int64)
 
     def __repr__(self) -> str:
         mode = "dense" if self.dense else "bdd"
