@@ -24,6 +24,7 @@ for batches), otherwise through the BDDs, with the result cached per cell.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -35,6 +36,9 @@ from redax.spaces import DynamicCover, FixedCover
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
 ActionMap = Callable[[Mapping[str, Any]], Any] | None
 Choice = str | Callable[[np.ndarray, list[dict[str, Any]]], Any]
+
+# dense tables per controller and cell budget, shared by every policy / shield built on it
+_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 OUT_OF_DOMAIN = "out_of_domain"
 NOT_WINNING = "not_winning"
@@ -142,13 +146,17 @@ class ControllerPolicy:
 
     def _build_tables(self, max_cells: int) -> None:
         c = self.controller
-        self._level = c.level_table(max_cells).reshape(-1)
-        allowed = c.allowed_table(max_cells).reshape(self.ncells, -1)
-        allowed &= (self._level >= 0)[:, None]
-        self._allowed = allowed
-        best = np.argmax(allowed, axis=1).astype(np.int32)
-        best[~allowed.any(axis=1)] = -1
-        self._best = best  # the "progress" / "first" choice of every cell
+        per = _TABLES.setdefault(c, {})
+        if max_cells not in per:
+            level = c.level_table(max_cells).reshape(-1)
+            allowed = c.allowed_table(max_cells).reshape(self.ncells, -1)
+            allowed &= (level >= 0)[:, None]
+            best = np.argmax(allowed, axis=1).astype(np.int32)
+            best[~allowed.any(axis=1)] = -1  # the "progress" / "first" choice of every cell
+            for t in (level, allowed, best):
+                t.setflags(write=False)
+            per[max_cells] = (level, allowed, best)
+        self._level, self._allowed, self._best = per[max_cells]
 
     # ------------------------------------------------------------------ quantization
     def states_of(self, obs: np.ndarray) -> np.ndarray:

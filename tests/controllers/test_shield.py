@@ -117,6 +117,7 @@ def test_outside_the_winning_set(safety):
                          action_map=problem.action_of).step(np.array([0.5, 0.0]))
 
 
+@pytest.mark.filterwarnings("ignore:.*different from the unwrapped")
 def test_check_env_passes_on_shielded_envs(safety):
     _, c = safety
     normalized = ControllerPolicy(c, action_map=lambda u: envs.DubinsEnv.control_to_action(
