@@ -8,7 +8,7 @@ disjoined in a balanced tree; successors that leave the square block. The reach 
 |px|, |py| <= 0.4 with the monolithic predecessor (compose first), partially decomposed ones,
 and the fully decomposed one, and checks that they agree.
 
-    python scripts/bench_cpre.py --bits 6 [--out results.json]
+    python scripts/bench_cpre.py --bits 6 [--repeat 3] [--out results.json]
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ def build(nb: int) -> tuple[Manager, dict[str, Interface], Interface, float]:
     return mgr, comps, target, t_abs
 
 
-def run(nb: int, steps: int | None) -> list[dict]:
+def run(nb: int, steps: int | None, repeat: int = 1) -> list[dict]:
     mgr, comps, target, t_abs = build(nb)
     print(f"abstraction ({nb} bits per state): {t_abs:.2f} s; component nodes: "
           + ", ".join(f"F_{k} {c.nodes}" for k, c in comps.items()))
@@ -149,9 +149,11 @@ def run(nb: int, steps: int | None) -> list[dict]:
             pre = ControlPre(parts[0], STATES, CONTROL)
         else:
             pre = DecompCPre(parts, STATES, CONTROL)
-        t0 = time.perf_counter()
-        res = ReachGame(pre, target).run(steps=steps, progress=False)
-        t_game = time.perf_counter() - t0
+        t_game = math.inf
+        for _ in range(repeat):  # the minimum over repeats: least disturbed by other load
+            t0 = time.perf_counter()
+            res = ReachGame(pre, target).run(steps=steps, progress=False)
+            t_game = min(t_game, time.perf_counter() - t0)
         if reference is None:
             reference = res.winning
         rows.append({"variant": name, "compose_s": t_comp, "game_s": t_game,
@@ -170,9 +172,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bits", type=int, default=6, help="bits per state dimension")
     ap.add_argument("--steps", type=int, default=None, help="cap on game iterations")
+    ap.add_argument("--repeat", type=int, default=1, help="runs per variant (minimum kept)")
     ap.add_argument("--out", default=None, help="write the rows as JSON")
     args = ap.parse_args()
-    rows = run(args.bits, args.steps)
+    rows = run(args.bits, args.steps, args.repeat)
     head = (f"{'variant':<20} {'compose s':>10} {'game s':>9} {'s / step':>9} {'steps':>6} "
             f"{'winning':>9} {'max nodes':>10} {'same':>5} {'speed-up':>9}")
     print(head)
