@@ -37,14 +37,15 @@ def test_quantization_matches_the_controller(dubins_policy, points):
 def test_quantization_on_cell_borders_and_the_wrap(dubins_policy):
     c = dubins_policy.controller
     edges = np.linspace(-2, 2, 129)
-    th = np.array([-np.pi, np.pi, np.nextafter(np.pi, 0), 3 * np.pi, -3 * np.pi, 1e-17])
+    th = np.array([-np.pi, np.pi, np.nextafter(-np.pi, -4), 3 * np.pi, -3 * np.pi, 1e-17])
     obs = np.stack([edges[:6], edges[-6:], th], axis=1)
     flat, inside = dubins_policy.cells(obs)
     assert inside.all()
     assert flat.tolist() == [_flat(c, p) for p in obs]
     assert [dubins_policy._cell_scalar(o) for o in obs] == flat.tolist()
-    # theta = pi is theta = -pi: the first cell of the periodic cover
+    # theta = pi is theta = -pi: the first cell; just below -pi wraps into the last one
     assert c.cell([0.0, 0.0, np.pi])[2] == c.cell([0.0, 0.0, -np.pi])[2] == 0
+    assert dubins_policy.cell_tuple(int(flat[2]))[2] == 127
 
 
 def test_decisions_are_allowed_inputs_with_the_right_level(dubins, dubins_policy):
