@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
 import pytest
 
 from redax import (
@@ -86,6 +87,16 @@ def test_box_sink_out_of_domain_names_the_variable(mgr: Manager) -> None:
 def test_unused_code_of_fixed_cover_is_out_of_domain() -> None:
     with pytest.raises(OutOfDomainError, match=r"\(True, True, False\) is an unused code"):
         FixedCover(0, 1, 5).bv2box((True, True, False))
+
+
+def test_unused_codes_of_periodic_fixed_cover_are_out_of_domain() -> None:
+    ring = FixedCover(0, 1, 6, periodic=True)  # 3 bits: cyclic Gray code skips two codes
+    used = {int(c) for c in ring.code_of_index(np.arange(6))}
+    assert len(used) == 6
+    for code in set(range(8)) - used:
+        bv = tuple(bool((code >> (2 - k)) & 1) for k in range(3))
+        with pytest.raises(OutOfDomainError, match=r"is an unused code of FixedCover"):
+            ring.bv2index(bv)
 
 
 # ------------------------------------------------------------------------------ unknown variables

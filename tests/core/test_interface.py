@@ -149,3 +149,23 @@ def test_meta_is_kept_by_hiding(mgr: Manager) -> None:
     f = Interface(mgr, {"x": X}, {"y": X}, X.box2bdd(mgr, "y", (0, 1), 2), meta={"empirical": True})
     assert f.meta == {"empirical": True}
     assert ohide("y", f).meta == {"empirical": True}
+
+
+def test_counts_skip_unused_codes(mgr: Manager) -> None:
+    f = Interface(mgr, {"k": DiscreteSet(5)}, {"y": X}, mgr.true, bits={"y": 2})
+    assert f.count_nb() == 5  # 3 bits, codes 5..7 unused
+    ring = FixedCover(0.0, 1.0, 6, periodic=True)
+    assert Interface.sink(mgr, {"r": ring}).count() == 6
+
+
+def test_results_take_the_finer_precision(mgr: Manager) -> None:
+    coarse = Interface.io_box(mgr, {"x": X}, {"y": X}, {"x": (0, 4)}, {"y": (0, 4)},
+                              bits={"x": 1, "y": 1})
+    fine = Interface.io_box(mgr, {"x": X}, {"y": X}, {"x": (2, 6)}, {"y": (1, 3)},
+                            bits={"x": 3, "y": 3})
+    r = coarse | fine
+    assert r.prec == {"x": 3, "y": 3}
+    assert r.count_nb() == 6  # x cells 0..3 (the coarse cell [0, 4)) and 2..5
+    z = Interface.box_sink(mgr, {"y": X}, {"y": (0, 3.5)}, bits={"y": 2})
+    assert (fine >> z).prec == {"x": 3, "y": 3}
+    assert nonblock(fine >> z).count() == 4

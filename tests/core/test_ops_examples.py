@@ -72,6 +72,7 @@ def test_box_ends_on_cell_boundaries(box, over, inner) -> None:
         ((-1.5, 1.5), [0, 1, 6, 7], [0, 7]),
         ((14.5, 17.5), [0, 1, 6, 7], [0, 7]),  # a turn later
         ((3.0, 11.0), list(range(8)), list(range(8))),  # a whole turn
+        ((3.5, 11.7), list(range(8)), list(range(8))),  # more than a turn: every cell inside
         ((7.2, 7.8), [7], []),
     ],
 )
