@@ -15,12 +15,25 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from redax.bdd import Manager, Node, split_bit
-from redax.errors import NotASinkError, SignatureMismatchError, UnknownVariableError
+from redax.errors import (
+    NotASinkError,
+    PrecisionError,
+    SignatureMismatchError,
+    UnknownVariableError,
+)
 from redax.spaces import Box, Space
 
 
 def _as_names(names: str | Iterable[str]) -> list[str]:
     return [names] if isinstance(names, str) else list(names)
+
+
+def _precision(name: str, space: Space, nbits: int | None) -> int:
+    """`space.resolve_bits(nbits)`, with the variable's name in the error message."""
+    try:
+        return space.resolve_bits(nbits)
+    except PrecisionError as exc:
+        raise PrecisionError(f"variable {name!r}: {exc}") from None
 
 
 class Interface:
@@ -68,9 +81,9 @@ class Interface:
         prec: dict[str, int] = {}
         for name, space in {**inputs, **outputs}.items():
             if space.num_bits is not None:
-                prec[name] = space.resolve_bits(bits.get(name))
+                prec[name] = _precision(name, space, bits.get(name))
             else:
-                prec[name] = space.resolve_bits(max(bits.get(name, 0), depth.get(name, 0)))
+                prec[name] = _precision(name, space, max(bits.get(name, 0), depth.get(name, 0)))
             if prec[name] < depth.get(name, 0):
                 raise UnknownVariableError(
                     f"the predicate reads bit {depth[name] - 1} of {name!r}, beyond its "
@@ -121,7 +134,7 @@ class Interface:
         for name, interval in box.items():
             space = spaces[name]
             mgr.register(name, space)
-            n = space.resolve_bits(bits.get(name))
+            n = _precision(name, space, bits.get(name))
             mgr.ensure_bits(name, n)
             pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip)
         return pred
