@@ -24,7 +24,6 @@ The simulator is duck-typed (`System`): redax never imports the environments.
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -241,9 +240,10 @@ def _control_rows(spec: InterfaceSpec, plan: dict, axes: list[Axis], lo: np.ndar
     return u, len(combos)
 
 
-def _successor_task(overapprox: OverApproximator, system: System, lo: np.ndarray,
-                    hi: np.ndarray, u: np.ndarray, period: int, seed: int, cols: list[int]
+def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi: np.ndarray,
+                    u: np.ndarray, period: int, seed: int, cols: list[int]
                     ) -> tuple[np.ndarray, np.ndarray]:
+    overapprox, system = shared
     ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
     return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
 
@@ -269,13 +269,14 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
     cols = [i for _, i in plan["outs"]]
     rows = chunk_size * ncombo
-    tasks = [(overapprox, system, lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
+    tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
               int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
              for c, s in enumerate(range(0, len(lo), rows))]
     per_box = overapprox.points_per_box(d) if hasattr(overapprox, "points_per_box") else 1
     points = len(lo) * per_box
     large = hasattr(overapprox, "points_per_box") and points >= 200_000
-    results = run_tasks(_successor_task, tasks, executor, large=large, progress=progress)
+    results = run_tasks(_successor_task, tasks, (overapprox, system), executor, large=large,
+                        progress=progress)
     k = len(cols)
     ylo = np.concatenate([r[0] for r in results]) if results else np.zeros((0, k))
     yhi = np.concatenate([r[1] for r in results]) if results else np.zeros((0, k))
@@ -366,7 +367,3 @@ def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler
                seed=seed, progress=progress)
     return build(mgr, s, check=check, method=method)
 
-
-def input_cells(spec: InterfaceSpec) -> int:
-    """Number of cells of the input grid of `spec`: prod(ncells)."""
-    return math.prod(a.ncells for a in spec.axes("inputs"))

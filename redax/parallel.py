@@ -1,9 +1,13 @@
 """Where sampling runs: in-process, a local process pool, or any `concurrent.futures.Executor`.
 
 Tasks are plain functions of picklable arguments returning numpy arrays (CUDD managers and
-their nodes never cross processes: the parent builds the BDDs). Results come back in task order
-whatever the executor, so the same tasks give the same arrays serially and in parallel. Dask
-(`client.get_executor()`) and Ray executors work the same way.
+their nodes never cross processes: the parent builds the BDDs). A `shared` object (the
+simulator and the over-approximator) is handed to every task as its first argument: in-process
+it is the caller's own object, in a local pool it is sent once to each worker and kept there (so
+a simulator's caches, e.g. a physics world of bodies, survive from task to task), and on another
+executor it travels with each task. Results come back in task order whatever the executor, so
+the same tasks give the same arrays serially and in parallel. Dask (`client.get_executor()`)
+and Ray executors work the same way.
 """
 
 from __future__ import annotations
@@ -21,11 +25,22 @@ ExecutorChoice = Executor | str | None
 """An executor, or "serial" (in-process), "process" (a local pool), "auto" / None (a pool for
 large jobs, in-process otherwise)."""
 
+_WORKER_SHARED: list[Any] = []
 
-def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], executor: ExecutorChoice = "serial",
-              *, large: bool = False, progress: bool = False, desc: str = "sampling"
-              ) -> list[Any]:
-    """`[fn(*t) for t in tasks]`, on the chosen executor; `large` tells "auto" to use a pool."""
+
+def _init_worker(shared: Any) -> None:
+    _WORKER_SHARED[:] = [shared]
+
+
+def _call_in_worker(fn: Callable[..., Any], *args: Any) -> Any:
+    return fn(_WORKER_SHARED[0], *args)
+
+
+def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None,
+              executor: ExecutorChoice = "serial", *, large: bool = False,
+              progress: bool = False, desc: str = "sampling") -> list[Any]:
+    """`[fn(shared, *t) for t in tasks]` on the chosen executor; `large` tells "auto" to use a
+    local process pool (one worker per core)."""
     kind = executor if isinstance(executor, str) or executor is None else None
     if kind not in (None, "auto", "serial", "process") and not isinstance(executor, Executor):
         raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
@@ -37,21 +52,20 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], executor: Executor
         if kind == "serial":
             out = []
             for t in tasks:
-                out.append(fn(*t))
+                out.append(fn(shared, *t))
                 bar.update()
             return out
         if kind == "process":
             workers = min(os.cpu_count() or 1, len(tasks))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                return _gather(pool, fn, tasks, bar)
-        return _gather(executor, fn, tasks, bar)
+            with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                     initargs=(shared,)) as pool:
+                return _gather([pool.submit(_call_in_worker, fn, *t) for t in tasks], bar)
+        return _gather([executor.submit(fn, shared, *t) for t in tasks], bar)
     finally:
         bar.close()
 
 
-def _gather(pool: Executor, fn: Callable[..., Any], tasks: Sequence[tuple], bar: tqdm
-            ) -> list[Any]:
-    futures = [pool.submit(fn, *t) for t in tasks]
+def _gather(futures: list, bar: tqdm) -> list[Any]:
     out = []
     for f in futures:
         out.append(f.result())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 
@@ -169,7 +171,9 @@ def test_parallel_and_serial_sampling_agree():
     mgr = Manager()
     serial = abstract(mgr, *args, executor="serial", chunk_size=700, check=False)
     pooled = abstract(mgr, *args, executor="process", chunk_size=700, check=False)
-    assert serial.pred == pooled.pred and serial.count_nb() > 0
+    with ThreadPoolExecutor(2) as pool:
+        threaded = abstract(mgr, *args, executor=pool, chunk_size=700, check=False)
+    assert serial.pred == pooled.pred == threaded.pred and serial.count_nb() > 0
     assert serial.meta["sound"] is False and serial.meta["overapprox"] == "empirical"
 
 
