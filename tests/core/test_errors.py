@@ -312,7 +312,7 @@ def test_interface_precision_errors_name_the_variable(mgr: Manager) -> None:
         Interface.box_sink(mgr, {"speed": X}, {"speed": (0, 1)})
     with pytest.raises(PrecisionError, match=r"variable 'k': .*exactly 2 bits, not 3"):
         Interface(mgr, {"k": DiscreteSet(4)}, {}, bits={"k": 3})
-    with pytest.raises(PrecisionError, match=r"variable 'speed': precision must be in 0\.\.62"):
+    with pytest.raises(PrecisionError, match=r"variable 'speed': .*precision must be in 0\.\.62"):
         Interface(mgr, {"speed": X}, {}, bits={"speed": 70})
 
 
