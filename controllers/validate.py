@@ -195,7 +195,8 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
             report.successes += 1
             report.steps_to_target.append(steps)
         else:
+            shape = tuple(getattr(env.action_space, "shape", None) or ())
+            actions = np.stack(acts) if acts else np.zeros((0, *shape))
             report.failures.append(Failure(ep, reason or "unknown", start.copy(), trajectory,
-                                           np.array(acts).reshape(len(acts), -1),
-                                           bool(levels[ep] >= 0), int(levels[ep])))
+                                           actions, bool(levels[ep] >= 0), int(levels[ep])))
     return report

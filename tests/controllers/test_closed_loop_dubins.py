@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import envs
 from controllers import ControllerPolicy, plot_validation, sample_winning, validate
@@ -65,3 +66,40 @@ def test_sample_winning_is_uniform_over_winning_cells(dubins):
     assert np.all(np.abs(observed - share) <= 4 * se + 1e-12)
     high = sample_winning(c, 50, rng=1, min_level=3)
     assert min(c.level_point(p) for p in high) >= 3
+
+
+def test_failures_are_reported_with_reasons_and_trajectories(dubins, dubins_policy):
+    """A policy that ignores the controller fails from winning starts (all_met_spec is False);
+    runs from losing starts fail without breaking the specification claim."""
+    problem, c = dubins.problem, dubins.controller
+    env = gym.make(problem.env_id, **problem.env_kwargs)
+    starts = sample_winning(c, 20, rng=3, min_level=1)
+
+    def straight(obs):
+        return np.array([0.5, 0.0])
+
+    report = validate(env, straight, initial_states=starts, max_steps=20, winning=c)
+    assert report.failures and not report.all_met_spec
+    assert report.successes + len(report.failures) == 20
+    for f in report.failures:  # driving straight on: out of the domain, unless through the target
+        assert f.reason == "out_of_domain"
+        np.testing.assert_array_equal(f.initial_state, starts[f.episode])
+        np.testing.assert_allclose(f.trajectory[0], starts[f.episode], atol=1e-12)
+        assert f.started_winning and f.initial_level >= 1
+        assert np.abs(f.trajectory[-1, :2]).max() > 2.0
+        assert len(f.actions) == len(f.trajectory) - 1
+    with pytest.raises(Exception, match="initial_states or a controller"):
+        validate(env, straight, episodes=3)
+
+    losing = np.array([[1.95, 0.0, 0.0]])
+    assert not c.is_winning_point(losing[0])
+    report = validate(env, dubins_policy, initial_states=losing, max_steps=20)
+    assert report.successes == 0 and report.all_met_spec  # it did not start in W
+    assert report.failures[0].reason.startswith("policy: ") and "not winning" in \
+        report.failures[0].reason
+    assert not report.failures[0].started_winning and report.failures[0].initial_level == -1
+    fb = ControllerPolicy(c, action_map=problem.action_of, on_outside="fallback",
+                          fallback_action=[0.5, 0.0])
+    report = validate(env, fb, initial_states=losing, max_steps=20)
+    assert report.failures[0].reason == "policy: fallback (not_winning)"
+    assert len(report.failures[0].trajectory) == 2  # one step, then out of the domain

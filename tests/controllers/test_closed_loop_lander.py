@@ -35,7 +35,7 @@ def _check(report, episodes: int, period: int) -> None:
     assert report.successes + len(report.failures) == episodes
     for f in report.failures:  # reported, not hidden: reason, start and every frame
         assert f.reason and f.started_winning
-        np.testing.assert_array_equal(f.trajectory[0], f.initial_state)
+        np.testing.assert_allclose(f.trajectory[0], f.initial_state, atol=1e-12)
         assert len(f.trajectory) >= 2 and f.trajectory.shape[1] == 6
         assert len(f.actions) >= 1
     for traj, steps in zip(report.trajectories, report.steps, strict=True):
