@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from redax.bdd import Manager, Node, bit_name
+from redax.dense import grid_table
 from redax.errors import ControllerError, OutOfDomainError
 from redax.interface import Interface
 from redax.spaces import DiscreteSet, EmbeddedGrid, Space
@@ -71,7 +72,7 @@ class MemorylessController:
             n = self.prec[u]
             table = {}
             for i in range(space.ncells(n)):
-                code = int(space._code_of_index(np.int64(i), n))
+                code = int(space.code_of_index(i, n))
                 table[tuple(bool((code >> (n - 1 - k)) & 1) for k in range(n))] = _decode(space, i)
             self._value_of[u] = table
 
@@ -130,7 +131,7 @@ class MemorylessController:
             i = int(idx[x])
             if not 0 <= i < space.ncells(n):
                 raise OutOfDomainError(f"cell index {x} = {i} is outside 0..{space.ncells(n) - 1}")
-            code = int(space._code_of_index(np.int64(i), n))
+            code = int(space.code_of_index(i, n))
             assignment.update({bit_name(x, k): bool((code >> (n - 1 - k)) & 1) for k in range(n)})
         return self.mgr.cube(assignment)
 
@@ -232,32 +233,4 @@ class MemorylessController:
         extra = mgr.support(node) - self._bit_set
         if extra:
             raise ControllerError(f"the set depends on {sorted(extra)}, which are not state bits")
-        order = sorted(self.state_bits, key=mgr.level_of)
-        memo: dict[tuple[Node, int], np.ndarray] = {}
-        flat = _truth_table(mgr, node, 0, order, memo)
-        memo.clear()
-        pos = {b: k for k, b in enumerate(order)}
-        arr = flat.reshape((2,) * n) if n else flat.reshape(())
-        arr = arr.transpose([pos[b] for b in self.state_bits]) if n else arr
-        arr = arr.reshape(tuple(1 << self.prec[x] for x in self.states))
-        for axis, (x, space) in enumerate(self.states.items()):
-            p = self.prec[x]
-            codes = space._code_of_index(np.arange(space.ncells(p), dtype=np.int64), p)
-            arr = np.take(arr, codes, axis=axis)
-        return arr
-
-
-def _truth_table(mgr: Manager, u: Node, d: int, order: list[str],
-                 memo: dict[tuple[Node, int], np.ndarray]) -> np.ndarray:
-    """The truth table of `u` over `order[d:]` (first bit most significant), by cofactors."""
-    n = len(order)
-    if u == mgr.true or u == mgr.false:
-        return np.full(1 << (n - d), u == mgr.true, dtype=bool)
-    key = (u, d)
-    got = memo.get(key)
-    if got is None:
-        b = order[d]
-        lo = _truth_table(mgr, mgr.let({b: False}, u), d + 1, order, memo)
-        hi = _truth_table(mgr, mgr.let({b: True}, u), d + 1, order, memo)
-        got = memo[key] = np.concatenate([lo, hi])
-    return got
+        return grid_table(mgr, node, [(x, s, self.prec[x]) for x, s in self.states.items()])

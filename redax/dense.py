@@ -21,11 +21,23 @@ MAX_CELLS = 1 << 26
 
 def bits_table(mgr: Manager, u: Node, bits: Sequence[str]) -> np.ndarray:
     """Boolean array of shape (2^len(bits),): entry `c` is u at the assignment whose code is c
-    (bits most significant first). `u` must depend on no other bits."""
+    (bits most significant first). `u` must depend on no other bits.
+
+    The expansion follows the manager's variable order (cofactors along the order stay small)
+    and the result is transposed to the order of `bits`.
+    """
     n = len(bits)
     if n > 26:
         raise PrecisionError(f"a dense table over {n} bits ({2 ** n} cells) is too large")
-    return _expand(mgr, u, tuple(bits), 0, {})
+    extra = mgr.support(u) - set(bits)
+    if extra:
+        raise PrecisionError(f"the set depends on bits {sorted(extra)} outside the table")
+    order = sorted(bits, key=mgr.level_of)
+    flat = _expand(mgr, u, tuple(order), 0, {})
+    if n == 0:
+        return flat
+    pos = {b: k for k, b in enumerate(order)}
+    return flat.reshape((2,) * n).transpose([pos[b] for b in bits]).reshape(-1)
 
 
 def _expand(mgr: Manager, v: Node, bits: tuple[str, ...], k: int,
