@@ -60,7 +60,8 @@ class ControllerPolicy:
             outside the winning set) or "fallback" (return `fallback_action`, flagged in
             `last_info["fallback"]`).
         fallback_action: an action, or a callable `observation -> action`, for "fallback".
-        action_space: a Gymnasium space every mapped action is checked against (optional).
+        action_space: a Gymnasium space every mapped action is checked against (optional);
+            actions then come in its dtype.
         max_cells: largest grid served by dense lookup tables.
     """
 
@@ -114,6 +115,8 @@ class ControllerPolicy:
                 if not action_space.contains(a.astype(action_space.dtype)):
                     raise ControllerError(f"action_map({u}) = {a.tolist()} is not in the action "
                                           f"space {action_space}")
+            if action_space.dtype is not None:
+                actions = actions.astype(action_space.dtype)
         actions.setflags(write=False)
         return actions
 
@@ -251,7 +254,7 @@ class ControllerPolicy:
                                   f"{self.cell_tuple(flat)}, which is {reason.replace('_', ' ')}"
                                   " (no allowed input)")
         fb = self.fallback_action
-        return np.array(fb(obs_row) if callable(fb) else fb, dtype=float).reshape(-1)
+        return np.array(fb(obs_row) if callable(fb) else fb, dtype=self.actions.dtype).reshape(-1)
 
     def decide(self, observation: Any) -> tuple[np.ndarray, dict[str, Any]]:
         """One observation -> (action, info). `info`: `fallback` (bool), `reason` (None,
@@ -301,7 +304,7 @@ class ControllerPolicy:
                 if entry[0] >= 0 and entry[2] >= 0:
                     j[r] = self._pick(obs[r], int(flat[r]), entry)
         m = self.actions.shape[1]
-        actions = np.empty((n, m))
+        actions = np.empty((n, m), dtype=self.actions.dtype)
         good = j >= 0
         actions[good] = self.actions[j[good]]
         reasons: list[str | None] = [None] * n

@@ -191,3 +191,13 @@ def test_maps_and_configuration_errors(dubins, dubins_policy):
     with pytest.raises(ControllerError, match="choice"):
         ControllerPolicy(c, choice="best")
     assert "lookup='dense'" in repr(dubins_policy)
+
+
+def test_actions_come_in_the_action_space_dtype(dubins):
+    space = gym.spaces.Box(np.float32([0.0, -1.5]), np.float32([0.5, 1.5]), dtype=np.float32)
+    p = ControllerPolicy(dubins.controller, action_map=dubins.problem.action_of,
+                         action_space=space, on_outside="fallback", fallback_action=[0.25, 0])
+    obs = sample_winning(dubins.controller, 5, rng=0)
+    assert p(obs[0]).dtype == np.float32 and p(obs).dtype == np.float32
+    assert p([9.0, 0.0, 0.0]).dtype == np.float32
+    assert all(space.contains(a) for a in p(obs))
