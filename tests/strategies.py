@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
 from hypothesis import strategies as st
 
 from redax import DynamicCover, FixedCover, Interface, Manager
@@ -54,10 +55,20 @@ def minterms_bdd(mgr: Manager, bits: Sequence[str], minterms: Iterable[int]) -> 
     return table_bdd(mgr, bits, table)
 
 
+def bernoulli_table(nbits: int, density: float, seed: int) -> int:
+    """A truth table over `nbits` bits whose minterms are each true with probability `density`."""
+    rng = np.random.default_rng(seed)
+    ones = rng.random(1 << nbits) < density
+    return int.from_bytes(np.packbits(ones, bitorder="little").tobytes(), "little")
+
+
 def tables(nbits: int) -> st.SearchStrategy[int]:
-    """Random truth tables over `nbits` bits, including the constants."""
+    """Random truth tables over `nbits` bits: the constants, hypothesis' own integers (which
+    shrink well but are mostly sparse), and tables of density 0.1 to 0.9."""
     full = (1 << (1 << nbits)) - 1
-    return st.one_of(st.just(0), st.just(full), st.integers(min_value=0, max_value=full))
+    dense = st.builds(bernoulli_table, st.just(nbits), st.sampled_from([0.1, 0.3, 0.5, 0.7, 0.9]),
+                      st.integers(0, 2**32 - 1))
+    return st.one_of(st.just(0), st.just(full), st.integers(min_value=0, max_value=full), dense)
 
 
 # ------------------------------------------------------------------------------ spaces

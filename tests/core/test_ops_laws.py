@@ -6,7 +6,7 @@ test first checks that the drawn pair really is ordered before checking the law.
 
 from __future__ import annotations
 
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 from strategies import Signature, abstractions, interfaces, signatures, small_spaces
 
@@ -24,7 +24,7 @@ from redax.ops import (
     shared_refinable,
 )
 
-EXAMPLES = settings(max_examples=40, deadline=None)
+EXAMPLES = settings(max_examples=100, deadline=None)
 
 
 def _nb(f: Interface):
@@ -82,6 +82,7 @@ def test_order_is_antisymmetric(data, sig: Signature) -> None:
     else:
         b = data.draw(interfaces(sig)).build(mgr)
     if a <= b and b <= a:
+        event("mutual abstractions")
         assert a == b
     same = Interface(mgr, sig.inputs, sig.outputs, a.pred, bits=sig.bits)
     assert a <= same and same <= a
@@ -235,6 +236,7 @@ def test_refine_of_random_pairs_is_an_upper_bound_when_refinable(data, sig: Sign
     obits = mgr.bits_of(sig.outputs)
     expected = (_nb(a) & _nb(b) & ~mgr.exist(obits, a.pred & b.pred)) == mgr.false
     assert shared_refinable(a, b) == expected
+    event("shared refinable" if expected else "not shared refinable")
     if expected:
         r = refine(a, b)
         assert a <= r and b <= r

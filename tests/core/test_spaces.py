@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from redax import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Manager
 from redax.spaces import Space
 
-EXAMPLES = settings(max_examples=60, deadline=None)
+EXAMPLES = settings(max_examples=100, deadline=None)
 SUB = 16  # lattice of box ends: 1/SUB of a cell
 
 bounds = st.sampled_from([(0.0, 1.0), (-1.0, 3.0), (-np.pi, np.pi), (0.0, 2 * np.pi), (2.5, 9.75)])
@@ -196,7 +196,7 @@ def _reference(a: int, b: int, ncells: int, periodic: bool) -> tuple[set[int], s
     return set(over), set(inner)
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=250, deadline=None)
 @given(st.data(), bounds, st.booleans(), st.sampled_from(["dynamic", "fixed"]),
        st.integers(1, 5))
 def test_box_bdds_are_the_cells_meeting_or_inside_the_box(data, lb_ub, periodic, kind, n
