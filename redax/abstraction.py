@@ -301,18 +301,18 @@ def declare_interleaved(mgr: Manager, specs: Sequence[InterfaceSpec]) -> None:
     with those of the inputs that are the same state (x_0, x_next_0, x_1, ...), the order that
     relational products want. Names already declared are left as they are; call this once
     with all the interfaces of a system before building them."""
-    variables: dict[str, Axis] = {}
+    bits: dict[str, int] = {}
     for spec in specs:
         for a in (*spec.axes("inputs"), *spec.axes("outputs")):
             mgr.register(a.name, a.space)
-            variables[a.name] = a
+            bits[a.name] = max(bits.get(a.name, 0), a.bits)
     for spec in specs:
         for out in spec.axes("outputs"):
             names = [a.name for s in specs for a in s.axes("inputs")
                      if s.source(a.name) == spec.source(out.name)]
             names = list(dict.fromkeys(names)) + [out.name]
             if all(mgr.declared_bits(x) == 0 for x in names):
-                mgr.declare(*names, bits=max(variables[x].bits for x in names))
+                mgr.declare(*names, bits=max(bits[x] for x in names))
 
 
 def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "auto"

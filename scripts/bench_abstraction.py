@@ -1,6 +1,7 @@
 """Benchmark: building the paper's abstractions (Dubins and the lunar lander).
 
-    python scripts/bench_abstraction.py [--skip-lander] [--k 4] [--corners] [--out bench.json]
+    python scripts/bench_abstraction.py [--skip-lander] [--axes 2] [--k 0] [--corners]
+                                        [--relative 0.05] [--out bench.json]
 
 Rows:
 - dubins-random: F_x, F_y, F_theta at 7 bits from 15 000 random boxes of width 4% each, sound
@@ -89,9 +90,11 @@ def lander_specs() -> list[InterfaceSpec]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-lander", action="store_true")
-    ap.add_argument("--k", type=int, default=4, help="random interior points per lander box")
+    ap.add_argument("--k", type=int, default=0, help="random interior points per lander box")
     ap.add_argument("--corners", action="store_true", help="also simulate the 64 box corners")
-    ap.add_argument("--relative", type=float, default=0.2, help="relative empirical margin")
+    ap.add_argument("--axes", type=int, default=2, choices=(0, 1, 2),
+                    help="axis design of the empirical bound: 0 off, 1 c + r_j e_j, 2 both sides")
+    ap.add_argument("--relative", type=float, default=0.05, help="relative empirical margin")
     ap.add_argument("--chunk", type=int, default=2048)
     ap.add_argument("--out", help="write the rows as JSON")
     args = ap.parse_args()
@@ -106,7 +109,7 @@ def main() -> None:
     if not args.skip_lander:
         from envs import LanderSimulator
 
-        emp = Empirical(k=args.k, relative=args.relative, corners=args.corners)
+        emp = Empirical(k=args.k, relative=args.relative, corners=args.corners, axes=args.axes)
         results["lander-shifted-empirical"] = time_specs(
             lander_specs(), LanderSimulator(), ShiftedGrids(), emp, executor="process",
             chunk_size=args.chunk)

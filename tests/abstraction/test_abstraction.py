@@ -283,3 +283,11 @@ def test_axis_design_gives_the_exact_image_box_of_an_affine_map(axes):
     assert np.allclose(ylo, c - half) and np.allclose(yhi, c + half)
     corners = Empirical(k=0, corners=True).bounds(Affine(), lo, hi, u, 2, seed=0)
     assert np.allclose(corners[0], ylo) and np.allclose(corners[1], yhi)
+
+
+def test_states_and_their_successors_are_declared_interleaved():
+    mgr = Manager()
+    declare_interleaved(mgr, dubins_specs(7))
+    for x in ("px", "py", "theta"):
+        levels = [mgr.level_of(f"{v}_{k}") for k in range(7) for v in (x, f"{x}_next")]
+        assert levels == sorted(levels) and levels[-1] - levels[0] == 13
