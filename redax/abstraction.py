@@ -200,7 +200,16 @@ def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
             raise UnknownVariableError(
                 f"output {a.name!r} maps to {src!r}, which is not a state (states {states})")
         outs.append((a, states.index(src)))
+    stray = set(spec.state_map) - set(spec.inputs) - set(spec.outputs)
+    if stray:
+        raise UnknownVariableError(f"state_map names {sorted(stray)}, which are not variables "
+                                   f"of the interface")
     hidden = dict(spec.hidden_controls)
+    if spec.to_controls is None and set(hidden) - set(controls):
+        raise UnknownVariableError(f"hidden controls {sorted(set(hidden) - set(controls))} are "
+                                   f"not controls of the system ({controls})")
+    if any(len(v) == 0 for v in hidden.values()):
+        raise SpaceError("every hidden control needs at least one value")
     named = {spec.source(a.name) if spec.to_controls is None else a.name for a in in_controls}
     if spec.to_controls is None:
         missing = [c for c in controls if c not in named and c not in hidden]
@@ -212,6 +221,8 @@ def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
     for name, (lo, hi) in spec.hidden_states.items():
         if name not in states:
             raise UnknownVariableError(f"hidden state {name!r} is not a state ({states})")
+        if not lo <= hi:
+            raise SpaceError(f"hidden state {name!r} has an empty domain [{lo}, {hi}]")
         bounds[states.index(name)] = (lo, hi)
     return {"in_states": in_states, "in_controls": in_controls, "outs": outs,
             "hidden": hidden, "bounds": bounds, "controls": controls}

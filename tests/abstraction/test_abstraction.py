@@ -21,6 +21,7 @@ from redax import (
     ShiftedGrids,
     SignatureMismatchError,
     SoundBox,
+    UnknownVariableError,
     abstract,
 )
 from redax.abstraction import build, cell_box, declare_interleaved, meeting_ranges, sample
@@ -291,3 +292,24 @@ def test_states_and_their_successors_are_declared_interleaved():
     for x in ("px", "py", "theta"):
         levels = [mgr.level_of(f"{v}_{k}") for k in range(7) for v in (x, f"{x}_next")]
         assert levels == sorted(levels) and levels[-1] - levels[0] == 13
+
+
+def test_specs_that_do_not_match_the_system_are_refused():
+    spec = dubins_specs(5)[0]
+    box = SoundBox(dubins_box)
+    cases = [
+        InterfaceSpec(inputs=spec.inputs, outputs={"z_next": (POS, 5)},
+                      hidden_controls=spec.hidden_controls),
+        InterfaceSpec(inputs=spec.inputs, outputs=spec.outputs, state_map={"q": "px"},
+                      hidden_controls=spec.hidden_controls),
+        InterfaceSpec(inputs=spec.inputs, outputs=spec.outputs, hidden_controls={"w": (0.0,)}),
+    ]
+    for bad in cases:
+        with pytest.raises(UnknownVariableError):
+            sample(bad, DubinsModel(), Exhaustive(), box)
+    # a hidden state's domain is the system's unless given: narrowing py changes nothing for F_x
+    narrow = InterfaceSpec(inputs=spec.inputs, outputs=spec.outputs,
+                           hidden_controls=spec.hidden_controls, hidden_states={"py": (0, 0.1)})
+    a = sample(narrow, DubinsModel(), Exhaustive(), box)
+    b = sample(spec, DubinsModel(), Exhaustive(), box)
+    assert np.array_equal(a.out_lo, b.out_lo) and np.array_equal(a.out_hi, b.out_hi)
