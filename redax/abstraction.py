@@ -19,6 +19,18 @@ which is how an unsound over-approximation is caught (`NotRefinableError`, or th
 block with `check=False`).
 
 The simulator is duck-typed (`System`): redax never imports the environments.
+
+    from redax import Manager, InterfaceSpec, abstract, RandomBoxes, SoundBox
+    from redax.examples import DubinsModel, dubins_box, dubins_specs
+    mgr = Manager()
+    f_x = abstract(mgr, dubins_specs(7)[0], DubinsModel(), RandomBoxes(15000, width=0.04),
+                   SoundBox(dubins_box))
+    # an interface of a black box: (px, theta, v) -> px_next, omega hidden (all its values)
+    spec = InterfaceSpec(inputs={"px": (DynamicCover(-2, 2), 7), "theta": (angle, 7),
+                                 "v": EmbeddedGrid(2, .25, .5)},
+                         outputs={"px_next": (DynamicCover(-2, 2), 7)},
+                         hidden_controls={"omega": (-1.5, 0, 1.5)}, period=1)
+    f = abstract(mgr, spec, simulator, ShiftedGrids(), Empirical(k=0, corners=False, axes=2))
 """
 
 from __future__ import annotations
