@@ -26,7 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.errors import EnvInputError
-from envs.render import Canvas, HumanViewer
+from envs.render import Canvas, FrameRendering
 from envs.simulator import as_batch, check_in_box, check_steps, wrap_angle
 
 __all__ = ["DubinsSimulator", "DubinsEnv"]
@@ -91,7 +91,7 @@ def _in_boxes(point: np.ndarray, boxes: np.ndarray) -> bool:
     return bool(np.any(np.all(inside, axis=1)))
 
 
-class DubinsEnv(gym.Env):
+class DubinsEnv(FrameRendering, gym.Env):
     """Gymnasium environment ``redax/Dubins-v0``: reach a target box, avoiding obstacles.
 
     Observation: the state ``(px, py, theta)`` (float64). The observation box is the domain
@@ -120,6 +120,7 @@ class DubinsEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    render_title = "redax/Dubins-v0"
 
     def __init__(
         self,
@@ -161,7 +162,6 @@ class DubinsEnv(gym.Env):
                                             dtype=np.float64)
         self._state = np.zeros(3)
         self._trajectory: list[np.ndarray] = []
-        self._viewer: HumanViewer | None = None
 
     # -- action conversion ---------------------------------------------------------------
     @staticmethod
@@ -205,24 +205,6 @@ class DubinsEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._state.copy(), reward, reason is not None, False, self._info(reason)
-
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: a ``(400, 400, 3)`` uint8 frame; ``human``: show it in a window."""
-        if self.render_mode is None:
-            return None
-        frame = self._draw_frame()
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._viewer is None:
-            self._viewer = HumanViewer("redax/Dubins-v0")
-        self._viewer.show(frame)
-        return None
-
-    def close(self) -> None:
-        """Close the human viewer, if any."""
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
 
     # -- helpers -------------------------------------------------------------------------
     def _info(self, reason: str | None) -> dict[str, Any]:

@@ -27,7 +27,7 @@ from gymnasium import spaces
 
 from envs import lander_physics as lp
 from envs.errors import EnvInputError
-from envs.render import Canvas, HumanViewer
+from envs.render import Canvas, FrameRendering
 from envs.simulator import as_batch, check_in_box, check_steps
 
 __all__ = ["LanderSimulator", "LunarLanderEnv", "paper_to_action", "action_to_paper",
@@ -140,7 +140,7 @@ def _box(name: str, value: object) -> np.ndarray:
     return arr
 
 
-class LunarLanderEnv(gym.Env):
+class LunarLanderEnv(FrameRendering, gym.Env):
     """Gymnasium environment ``redax/LunarLander-v0`` (pymunk physics, flat ground, pad at 0).
 
     Observation: the 6-D state (float64; no leg-contact flags, see ``info``). Action:
@@ -182,6 +182,7 @@ class LunarLanderEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": lp.FPS}
+    render_title = "redax/LunarLander-v0"
 
     def __init__(
         self,
@@ -225,7 +226,6 @@ class LunarLanderEnv(gym.Env):
         self._touching = False
         self._prev_shaping: float | None = None
         self._trajectory: list[np.ndarray] = []
-        self._viewer: HumanViewer | None = None
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(
@@ -285,24 +285,6 @@ class LunarLanderEnv(gym.Env):
             self.render()
         info = self._info(reason, legs, hull, m_power, s_power)
         return state.copy(), float(reward), reason is not None, False, info
-
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: a ``(400, 600, 3)`` uint8 frame; ``human``: show it in a window."""
-        if self.render_mode is None:
-            return None
-        frame = self._draw_frame()
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._viewer is None:
-            self._viewer = HumanViewer("redax/LunarLander-v0")
-        self._viewer.show(frame)
-        return None
-
-    def close(self) -> None:
-        """Close the human viewer, if any."""
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
 
     # -- helpers -------------------------------------------------------------------------
     def _contacts(self) -> tuple[tuple[bool, bool], bool, np.ndarray]:

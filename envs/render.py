@@ -98,3 +98,34 @@ class HumanViewer:
             plt.close(self._fig)
             self._fig = None
             self._im = None
+
+
+class FrameRendering:
+    """`render` and `close` for an environment that draws its frames with `_draw_frame()`:
+    ``rgb_array`` returns the frame, ``human`` shows it in a `HumanViewer` titled `render_title`.
+    Put it before `gymnasium.Env` in the bases."""
+
+    render_mode: str | None
+    render_title: str = "redax"
+    _viewer: HumanViewer | None = None
+
+    def _draw_frame(self) -> np.ndarray:  # pragma: no cover - provided by the environment
+        raise NotImplementedError
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: an ``(H, W, 3)`` uint8 frame; ``human``: show it in a window."""
+        if self.render_mode is None:
+            return None
+        frame = self._draw_frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            self._viewer = HumanViewer(self.render_title)
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Close the human viewer, if any."""
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
