@@ -9,9 +9,15 @@ import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
+import gymnasium
 import numpy as np
+
+from controllers import ControllerPolicy, HoldAction, validate
+from controllers.problems import Problem, abstract_problem, synthesize
+from redax.persist import save_controller
 
 
 class Stopwatch:
@@ -27,6 +33,19 @@ class Stopwatch:
             yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t0
+
+
+@dataclass
+class Run:
+    """What one synthesize-then-rollout produced."""
+
+    problem: Problem
+    components: dict[str, Any]
+    result: Any
+    report: Any
+    watch: Stopwatch
+    controller_path: str
+
 
 
 def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
@@ -49,6 +68,63 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                         help="hide the tqdm progress bars")
     parser.add_argument("--no-figures", action="store_true",
                         help="skip the PNG figures (faster)")
+
+
+def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapprox: Any,
+                            args: argparse.Namespace, *, mode: str,
+                            max_nodes: int | None = None, budgets: list[int] | None = None,
+                            env_kwargs: dict[str, Any] | None = None, **save_meta: Any) -> Run:
+    """Abstract, synthesize, save the controller, and validate it in closed loop (each stage
+    timed; actions held for the problem's period)."""
+    watch = Stopwatch()
+    progress = not args.no_progress
+    with watch.time("abstraction"):
+        comps = abstract_problem(problem, system, sampler, overapprox, executor=args.executor,
+                                 seed=args.seed, progress=progress)
+    with watch.time("synthesis"):
+        result = synthesize(problem, comps, mode=mode, steps=args.steps, max_nodes=max_nodes,
+                            budgets=budgets, progress=progress)
+    env_kwargs = problem.env_kwargs if env_kwargs is None else env_kwargs
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, "controller.redax")
+    save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
+                    env_kwargs=env_kwargs, abstraction=next(iter(comps.values())).meta,
+                    game_steps=result.steps, period=problem.period, **save_meta)
+    env = gymnasium.make(problem.env_id, **env_kwargs)
+    if problem.period > 1:
+        env = HoldAction(env, problem.period)
+    policy = ControllerPolicy(result.controller, action_map=problem.action_of,
+                              action_space=env.action_space)
+    with watch.time("rollout"):
+        report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
+                          seed=args.seed, winning=result.controller)
+    return Run(problem, comps, result, report, watch, path)
+
+
+def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
+    """The keys every `summary.json` has, plus `extra`."""
+    problem, result, comps = run.problem, run.result, run.components
+    target_states = problem.target().count()
+    meta = next(iter(comps.values())).meta
+    return {
+        "system": problem.name,
+        "states_total": problem.states_total,
+        "target_states": target_states,
+        "winning_states": result.trace[-1].states if result.trace else target_states,
+        "game_steps": result.steps,
+        "fixed_point": result.fixed_point,
+        "abstraction_seconds": run.watch.seconds["abstraction"],
+        "synthesis_seconds": run.watch.seconds["synthesis"],
+        "rollout_seconds": run.watch.seconds["rollout"],
+        "bdd_nodes": result.winning.nodes,
+        "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
+        "sound": bool(meta.get("sound", False)),
+        "period": problem.period,
+        "closed_loop": closed_loop_summary(run.report),
+        "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds,
+                   "coarsened": r.coarsened} for r in result.trace],
+        **extra,
+    }
 
 
 def write_summary(out: str, summary: dict[str, Any]) -> str:

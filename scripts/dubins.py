@@ -14,30 +14,25 @@ import argparse
 import os
 import sys
 
-import gymnasium
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import (  # noqa: E402
-    Stopwatch,
     add_common_flags,
-    closed_loop_summary,
     exit_code,
     print_summary,
+    summary_of,
+    synthesize_then_rollout,
     write_summary,
 )
 
 import envs  # noqa: E402,F401  (registers redax/Dubins-v0)
-from controllers import ControllerPolicy, validate  # noqa: E402
 from controllers.problems import (  # noqa: E402
-    abstract_problem,
     dubins_problem,
     dubins_sound,
-    synthesize,
 )
 from envs import DubinsSimulator  # noqa: E402
 from redax.overapprox import Empirical  # noqa: E402
-from redax.persist import save_controller  # noqa: E402
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids  # noqa: E402
 
 
@@ -85,58 +80,20 @@ def make_sampler(args: argparse.Namespace):
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    watch = Stopwatch()
     obstacles = [((a, b), (c, d)) for a, b, c, d in args.obstacle]
     problem = dubins_problem(args.bits, obstacles=obstacles)
-    sim = DubinsSimulator()
     overapprox = dubins_sound() if args.overapprox == "sound" else Empirical(
         k=8, margin=args.margin)
-    progress = not args.no_progress
-    with watch.time("abstraction"):
-        comps = abstract_problem(problem, sim, make_sampler(args), overapprox,
-                                 executor=args.executor, seed=args.seed, progress=progress)
-    with watch.time("synthesis"):
-        result = synthesize(problem, comps, mode=args.pre, steps=args.steps,
-                            max_nodes=args.max_nodes, progress=progress)
-    controller = result.controller
-    os.makedirs(args.out, exist_ok=True)
-    meta = next(iter(comps.values())).meta
-    ctrl_path = os.path.join(args.out, "controller.redax")
-    save_controller(ctrl_path, controller, system="dubins", env_id=problem.env_id,
-                    env_kwargs=problem.env_kwargs, abstraction=meta, game_steps=result.steps,
-                    period=problem.period)
-    env = gymnasium.make(problem.env_id, **problem.env_kwargs)
-    policy = ControllerPolicy(controller, action_map=problem.action_of,
-                              action_space=env.action_space)
-    with watch.time("rollout"):
-        report = validate(env, policy, episodes=args.episodes, max_steps=max(result.steps, 1),
-                          seed=args.seed, winning=controller)
-    target_states = problem.target().count()
-    summary = {
-        "system": "dubins",
-        "states_total": problem.states_total,
-        "target_states": target_states,
-        "winning_states": result.trace[-1].states if result.trace else target_states,
-        "game_steps": result.steps,
-        "fixed_point": result.fixed_point,
-        "abstraction_seconds": watch.seconds["abstraction"],
-        "synthesis_seconds": watch.seconds["synthesis"],
-        "rollout_seconds": watch.seconds["rollout"],
-        "bdd_nodes": result.winning.nodes,
-        "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
-        "sound": bool(meta.get("sound", False)),
-        "abstraction": {"sampler": args.sampler, "overapprox": args.overapprox,
-                        "bits": args.bits, "samples": {k: c.meta.get("samples")
-                                                       for k, c in comps.items()}},
-        "predecessor": args.pre,
-        "obstacles": args.obstacle,
-        "closed_loop": closed_loop_summary(report),
-        "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds}
-                  for r in result.trace],
-    }
-    files = [ctrl_path, write_summary(args.out, summary)]
+    run = synthesize_then_rollout(problem, DubinsSimulator(), make_sampler(args), overapprox,
+                                  args, mode=args.pre, max_nodes=args.max_nodes)
+    summary = summary_of(
+        run,
+        abstraction={"sampler": args.sampler, "overapprox": args.overapprox, "bits": args.bits,
+                     "samples": {k: c.meta.get("samples") for k, c in run.components.items()}},
+        predecessor=args.pre, obstacles=args.obstacle)
+    files = [run.controller_path, write_summary(args.out, summary)]
     if not args.no_figures:
-        files += figures(args.out, problem, result, report)
+        files += figures(args.out, problem, run.result, run.report)
     print_summary(summary, files)
     return exit_code(summary, args.require_success)
 

@@ -19,30 +19,25 @@ import argparse
 import os
 import sys
 
-import gymnasium
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import (  # noqa: E402
-    Stopwatch,
     add_common_flags,
-    closed_loop_summary,
     exit_code,
     print_summary,
+    summary_of,
+    synthesize_then_rollout,
     write_summary,
 )
 
 import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
-from controllers import ControllerPolicy, HoldAction, plot_validation, validate  # noqa: E402
+from controllers import plot_validation  # noqa: E402
 from controllers.problems import (  # noqa: E402
     LANDER_PRESETS,
-    abstract_problem,
     lander_empirical,
     lander_problem,
     node_schedule,
-    synthesize,
 )
 from envs import LanderSimulator, paper_to_action  # noqa: E402
-from redax.persist import save_controller  # noqa: E402
 from redax.plot import plot_slices, plot_trace  # noqa: E402
 from redax.samplers import Exhaustive, ShiftedGrids  # noqa: E402
 
@@ -87,67 +82,31 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    watch = Stopwatch()
-    progress = not args.no_progress
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
     overapprox = lander_empirical(k=args.k, relative=args.relative_margin)
-    with watch.time("abstraction"):
-        comps = abstract_problem(problem, LanderSimulator(), sampler, overapprox,
-                                 executor=args.executor, seed=args.seed, progress=progress)
-    budgets = node_schedule(args.min_nodes, args.max_nodes, 11) if args.pre == "coarsening" \
-        else None
-    with watch.time("synthesis"):
-        result = synthesize(problem, comps, mode=args.pre, steps=args.steps, budgets=budgets,
-                            progress=progress)
-    controller = result.controller
-    os.makedirs(args.out, exist_ok=True)
-    meta = next(iter(comps.values())).meta
-    ctrl_path = os.path.join(args.out, "controller.redax")
+    budgets = node_schedule(args.min_nodes, args.max_nodes, 11) \
+        if args.pre == "coarsening" else None
     env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
-    save_controller(ctrl_path, controller, system="lunar_lander", env_id=problem.env_id,
-                    env_kwargs=env_kwargs, abstraction=meta, game_steps=result.steps,
-                    period=problem.period, preset=args.preset)
-    env = HoldAction(gymnasium.make(problem.env_id, **env_kwargs), problem.period)
-    policy = ControllerPolicy(controller, action_map=problem.action_of,
-                              action_space=env.action_space)
-    with watch.time("rollout"):
-        report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
-                          seed=args.seed, winning=controller)
-    target_states = problem.target().count()
-    summary = {
-        "system": "lunar_lander",
-        "preset": args.preset,
-        "period": problem.period,
-        "states_total": problem.states_total,
-        "target_states": target_states,
-        "winning_states": result.trace[-1].states if result.trace else target_states,
-        "game_steps": result.steps,
-        "fixed_point": result.fixed_point,
-        "abstraction_seconds": watch.seconds["abstraction"],
-        "synthesis_seconds": watch.seconds["synthesis"],
-        "rollout_seconds": watch.seconds["rollout"],
-        "bdd_nodes": result.winning.nodes,
-        "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
-        "sound": bool(meta.get("sound", False)),
-        "abstraction": {"sampler": args.sampler, "overapprox": repr(overapprox),
-                        "bits": LANDER_PRESETS[args.preset],
-                        "samples": {k: c.meta.get("samples") for k, c in comps.items()},
-                        "simulated_points": {k: c.meta.get("simulated_points")
-                                             for k, c in comps.items()}},
-        "predecessor": args.pre,
-        "engine_noise": args.engine_noise,
-        "closed_loop": closed_loop_summary(report),
-        "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds,
-                   "coarsened": r.coarsened} for r in result.trace],
-    }
-    files = [ctrl_path, write_summary(args.out, summary)]
+    run = synthesize_then_rollout(problem, LanderSimulator(), sampler, overapprox, args,
+                                  mode=args.pre, budgets=budgets, env_kwargs=env_kwargs,
+                                  preset=args.preset)
+    comps = run.components
+    summary = summary_of(
+        run, preset=args.preset, predecessor=args.pre, engine_noise=args.engine_noise,
+        abstraction={"sampler": args.sampler, "overapprox": repr(overapprox),
+                     "bits": LANDER_PRESETS[args.preset],
+                     "samples": {k: c.meta.get("samples") for k, c in comps.items()},
+                     "simulated_points": {k: c.meta.get("simulated_points")
+                                          for k, c in comps.items()}})
+    files = [run.controller_path, write_summary(args.out, summary)]
     if not args.no_figures:
         paths = [os.path.join(args.out, n)
                  for n in ("winning_set.png", "trajectories.png", "trace.png")]
+        result = run.result
         plot_slices(result.winning, "px", "py", "vy", [-0.5, 0.0, 0.25],
                     target=problem.target(), path=paths[0])
-        plot_validation(report, controller, "px", "py", path=paths[1])
+        plot_validation(run.report, result.controller, "px", "py", path=paths[1])
         plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
                    path=paths[2], title=f"lunar lander reach game ({args.preset})")
         files += paths
