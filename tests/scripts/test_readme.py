@@ -1,0 +1,34 @@
+"""The README's commands and its Python example stay true."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _readme() -> str:
+    with open(os.path.join(ROOT, "README.md")) as fh:
+        return fh.read()
+
+
+def test_first_lines_give_the_two_commands():
+    block = re.search(r"```bash\n(.*?)```", _readme(), re.S).group(1)
+    commands = [ln for ln in block.splitlines() if ln and not ln.startswith("#")]
+    assert commands[0] == ("python3 -m venv .venv && .venv/bin/pip install -e '.[dev]' && "
+                           ".venv/bin/python scripts/dubins.py")
+    assert commands[1] == ".venv/bin/python -m pytest"
+    with open(os.path.join(ROOT, ".ci", "run")) as fh:
+        assert ".venv/bin/python -m pytest" in fh.read()
+
+
+def test_python_example_runs_and_every_run_succeeds():
+    code = re.search(r"```python\n(.*?)```", _readme(), re.S).group(1)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, timeout=600, check=True,
+                         env={**os.environ, "MPLBACKEND": "Agg"})
+    assert out.stdout.startswith("100/100 succeeded (100.0%)")
+    assert "all_met_spec=True" in out.stdout
