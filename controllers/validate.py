@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from redax import ControllerError, MemorylessController, RedaxError
 
@@ -130,7 +131,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
              episodes: int = 100, max_steps: int | None = None, seed: int | None = 0,
              winning: MemorylessController | None = None,
              to_env_state: Callable[[np.ndarray], np.ndarray] | None = None,
-             from_target: bool = False) -> ValidationReport:
+             from_target: bool = False, progress: bool = False) -> ValidationReport:
     """Run `policy` in closed loop on `env` (a Gymnasium environment) and report.
 
     initial_states: `(episodes, n_states)` controller state points; by default `episodes`
@@ -140,6 +141,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
         safety cap of 100 000).
     to_env_state: controller state point -> the `options["state"]` the environment takes
         (default: the point itself).
+    progress: show a tqdm bar over the episodes.
     A policy that raises a redax error (e.g. the state left the winning set) ends the run as a
     failure with reason "policy: <error>"; a fallback decision (`policy.last_info["fallback"]`)
     is recorded the same way but the run goes on.
@@ -158,7 +160,8 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     cap = 100_000 if max_steps is None else int(max_steps)
     levels = np.array([_level(winning, s) for s in starts], dtype=np.int64)
     report = ValidationReport(episodes, 0, [], [], [], starts, levels >= 0, levels, [])
-    for ep, start in enumerate(starts):
+    for ep, start in enumerate(tqdm(starts, desc="closed loop", unit="episode",
+                                    disable=not progress, leave=False)):
         state = start if to_env_state is None else np.asarray(to_env_state(start))
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
         traj, acts = [np.array(obs, dtype=float)], []

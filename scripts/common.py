@@ -97,7 +97,7 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                               action_space=env.action_space)
     with watch.time("rollout"):
         report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
-                          seed=args.seed, winning=result.controller)
+                          seed=args.seed, winning=result.controller, progress=progress)
     return Run(problem, comps, result, report, watch, path)
 
 
