@@ -78,11 +78,17 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        dump = os.path.join(tmp, "bdd.json")
-        mgr.dump(dump, bundle.roots)
-        with open(dump) as fh:
-            bdd_text = fh.read()  # dd reads its JSON dump line by line: keep the text verbatim
+    # dd cannot load a JSON dump with a constant root: constants are saved by value
+    constants = {k: r == mgr.true for k, r in bundle.roots.items()
+                 if r == mgr.true or r == mgr.false}
+    roots = {k: r for k, r in bundle.roots.items() if k not in constants}
+    bdd_text = ""
+    if roots:
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            dump = os.path.join(tmp, "bdd.json")
+            mgr.dump(dump, roots)
+            with open(dump) as fh:
+                bdd_text = fh.read()  # dd reads its JSON dump line by line: keep it verbatim
     support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
                      key=mgr.level_of)
     body = {
@@ -95,6 +101,8 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
         "payload": bundle.payload,
         "bdd": bdd_text,
     }
+    if constants:
+        body["constants"] = constants
     text = json.dumps({**body, "checksum": _checksum(body)})
     fd, tmp_path = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".redax")
     try:
@@ -145,14 +153,17 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
     for n, s in variables.items():
         mgr.register(n, s)
     _declare_in_order(mgr, doc["order"])
-    with tempfile.TemporaryDirectory() as tmp:
-        dump = os.path.join(tmp, "bdd.json")
-        with open(dump, "w") as fh:
-            fh.write(str(doc["bdd"]))
-        try:
-            roots = mgr.load(dump)
-        except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
-            raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})") from exc
+    roots = {k: mgr.true if v else mgr.false for k, v in doc.get("constants", {}).items()}
+    if doc["bdd"]:
+        with tempfile.TemporaryDirectory() as tmp:
+            dump = os.path.join(tmp, "bdd.json")
+            with open(dump, "w") as fh:
+                fh.write(str(doc["bdd"]))
+            try:
+                roots.update(mgr.load(dump))
+            except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
+                raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})"
+                                   ) from exc
     return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
 
 
