@@ -273,11 +273,14 @@ def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi:
 
 def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
            overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
-           chunk_size: int = 4096, seed: int = 0, progress: bool = False) -> Samples:
+           chunk_size: int = 4096, seed: int = 0, progress: bool = False,
+           checkpoint: Any = None) -> Samples:
     """Draw the samples of `spec` and over-approximate their successors (no BDD work).
 
     Chunks of `chunk_size` samples go to the executor; chunk c draws its random numbers from
-    `SeedSequence([seed, c])`, so the result does not depend on the executor.
+    `SeedSequence([seed, c])`, so the result does not depend on the executor. `checkpoint` (a
+    path, `redax.checkpoint.Checkpoint` or `SamplingCheckpoint`) keeps finished chunks on disk:
+    a rerun with the same file only samples the chunks it lacks, and gives the same samples.
     """
     plan = _resolve(spec, system)
     axes = spec.axes("inputs")
@@ -298,8 +301,8 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     per_box = overapprox.points_per_box(d) if hasattr(overapprox, "points_per_box") else 1
     points = len(lo) * per_box
     large = hasattr(overapprox, "points_per_box") and points >= 200_000
-    results = run_tasks(_successor_task, tasks, (overapprox, system), executor, large=large,
-                        progress=progress)
+    results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
+                                checkpoint)
     k = len(cols)
     ylo = np.concatenate([r[0] for r in results]) if results else np.zeros((0, k))
     yhi = np.concatenate([r[1] for r in results]) if results else np.zeros((0, k))
@@ -316,6 +319,26 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
     return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
+
+
+def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
+                      progress: bool, checkpoint: Any) -> list[Any]:
+    """`run_tasks` of the successor tasks, skipping (and recording) those in `checkpoint`."""
+    if checkpoint is None:
+        return run_tasks(_successor_task, tasks, shared, executor, large=large,
+                         progress=progress)
+    from redax.checkpoint import SamplingCheckpoint, task_key
+
+    store = checkpoint if isinstance(checkpoint, SamplingCheckpoint) else \
+        SamplingCheckpoint(checkpoint)
+    keys = [task_key(t, repr(shared[0])) for t in tasks]
+    todo = [i for i, k in enumerate(keys) if k not in store]
+    try:
+        run_tasks(_successor_task, [tasks[i] for i in todo], shared, executor, large=large,
+                  progress=progress, on_result=lambda j, r: store.add(keys[todo[j]], r))
+    finally:
+        store.flush()
+    return [store.get(k) for k in keys]
 
 
 # ------------------------------------------------------------------------------ BDD building
@@ -379,14 +402,15 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
 def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler,
              overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
              chunk_size: int = 4096, seed: int = 0, check: bool = True,
-             method: str = "auto", progress: bool = False) -> Interface:
+             method: str = "auto", progress: bool = False, checkpoint: Any = None
+             ) -> Interface:
     """Sample `system` as `spec` says and merge the samples by shared refinement.
 
     `meta` of the result records the sampler, the over-approximator, whether it is `sound`, and
     the sample counts. Refining the result with more samples (`|`) only moves it up the
-    refinement order (anytime).
+    refinement order (anytime). `checkpoint`: see `sample`.
     """
     s = sample(spec, system, sampler, overapprox, executor=executor, chunk_size=chunk_size,
-               seed=seed, progress=progress)
+               seed=seed, progress=progress, checkpoint=checkpoint)
     return build(mgr, s, check=check, method=method)
 

@@ -12,9 +12,12 @@ of the winning set until the fixed point: an interrupted safety result says `sou
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from redax.bdd import Node, is_memory_error, split_bit
 from redax.controller import MemorylessController
@@ -97,24 +100,37 @@ class _Game:
 
     def run(self, steps: int | None = None, progress: bool = True,
             callback: Callable[[IterationRecord], None] | None = None,
-            time_budget: float | None = None) -> GameResult:
+            time_budget: float | None = None, checkpoint: Any = None,
+            resume: Any = None) -> GameResult:
         """Iterate until a fixed point, `steps` iterations, or an interruption.
 
         `callback(record)` sees each completed iteration (raising KeyboardInterrupt there stops
         the game with the partial result); `time_budget` (seconds) is checked between iterations.
+        `checkpoint` (a path or `redax.checkpoint.Checkpoint(path, every, seconds)`) saves the
+        iterate, the game state, the trace and the controller so far, also when the run ends
+        (interrupted or not); `resume` (a path or a loaded `GameCheckpoint`) continues a saved
+        run: it reaches the same iterates as an uninterrupted one (`steps` counts all).
         """
+        from redax.checkpoint import as_checkpoint
+
         if steps is not None and steps < 0:
             raise SynthesisError(f"steps must be >= 0, got {steps}")
         mgr, cpre = self.mgr, self.cpre
         ubits = cpre.control_bits
+        ck = as_checkpoint(checkpoint)
         z = self._init()
         state = self._start(z)
         trace: list[IterationRecord] = []
-        fixed, interrupted, reason = False, False, None
+        fixed, interrupted, reason, stalled = False, False, None, False
+        if resume is not None:
+            z, state, trace, fixed, stalled = self._resume(resume)
+            # interrupted between an iteration that stalled and the fixed-point check
+            fixed = fixed or (stalled and not cpre.on_fixed_point())
+        saved_at, saved_time = len(trace), time.monotonic()
         t_start = time.perf_counter()
         bar = _bar(progress, steps, self.kind)
         try:
-            while steps is None or len(trace) < steps:
+            while not fixed and (steps is None or len(trace) < steps):
                 t0 = time.perf_counter()
                 pairs = cpre.pairs_node(z)
                 znew = self._update(mgr.exist(ubits, pairs))
@@ -133,6 +149,9 @@ class _Game:
                 if stalled and not cpre.on_fixed_point():
                     fixed = True
                     break
+                if ck is not None and ck.due(len(trace) - saved_at, saved_time):
+                    self._save(ck.path, z, state, trace, fixed, stalled)
+                    saved_at, saved_time = len(trace), time.monotonic()
                 if time_budget is not None and time.perf_counter() - t_start > time_budget:
                     interrupted, reason = True, f"time budget of {time_budget} s exhausted"
                     break
@@ -153,8 +172,45 @@ class _Game:
                 raise
             controller = None
             reason = (reason or "") + "; no controller: BDD memory cap hit"
+        if ck is not None and (len(trace) > saved_at or not os.path.exists(ck.path)):
+            self._save(ck.path, z, state, trace, fixed, stalled, controller or False)
         return GameResult(self._sink(z), len(trace), fixed, controller, trace, interrupted,
                           reason, sound)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _save(self, path: str, z: Node, state: Any, trace: list[IterationRecord], fixed: bool,
+              stalled: bool, controller: Any = None) -> None:
+        """Write a checkpoint; `controller=None` computes the controller so far (skipped when
+        the memory cap is hit), `False` saves none."""
+        from redax.checkpoint import save_game_checkpoint
+
+        if controller is None:
+            try:
+                controller = self._controller(state, z, fixed or self.kind != "safety")
+            except Exception as exc:
+                if not is_memory_error(exc):
+                    raise
+                controller = False
+        variables = {**self.states, **self.cpre.control_spaces}
+        save_game_checkpoint(path, self.mgr, self.kind, variables, z, self._state_roots(state),
+                             [dataclasses.asdict(r) for r in trace], fixed, controller or None,
+                             stalled=stalled)
+
+    def _resume(self, resume: Any) -> tuple[Node, Any, list[IterationRecord], bool, bool]:
+        from redax.checkpoint import GameCheckpoint, load_game_checkpoint
+
+        ck = resume if isinstance(resume, GameCheckpoint) else \
+            load_game_checkpoint(resume, self.mgr)
+        if ck.kind != self.kind:
+            raise SynthesisError(f"the checkpoint is of a {ck.kind} game, not of a {self.kind} "
+                                 "game")
+        extra = self.mgr.support(ck.z) - set(self.mgr.bits_of(self.states))
+        if extra:
+            raise SynthesisError(f"the checkpoint's winning set reads {sorted(extra)}, which "
+                                 f"are not state bits of this game")
+        trace = [IterationRecord(**r) for r in ck.trace]
+        return (ck.z, self._state_from(ck.roots, len(trace)), trace, ck.fixed_point,
+                bool(ck.payload.get("stalled", False)))
 
     def _controller_of(self, allowed: Node, levels: list[Node], sound: bool
                        ) -> MemorylessController:
@@ -180,6 +236,18 @@ class _ReachLike(_Game):
         known = basins[-1] if basins else self.mgr.false
         fresh = znew & ~known
         return allowed | (pairs & fresh), [*basins, known | znew], pairs
+
+    def _state_roots(self, state) -> dict[str, Node]:
+        allowed, basins, last = state
+        roots = {"allowed": allowed, **{f"basin_{k}": b for k, b in enumerate(basins)}}
+        return roots if last is None else {**roots, "last": last}
+
+    def _state_from(self, roots: dict[str, Node], steps: int):
+        try:
+            basins = [roots[f"basin_{k}"] for k in range(steps)]
+            return roots["allowed"], basins, roots.get("last")
+        except KeyError as exc:
+            raise SynthesisError(f"the checkpoint lacks the game state {exc}") from exc
 
     def _controller(self, state, z: Node, sound: bool) -> MemorylessController:
         allowed, basins, last = state
@@ -244,6 +312,12 @@ class SafetyGame(_Game):
 
     def _advance(self, state, z: Node, znew: Node, pairs: Node) -> Node:
         return pairs
+
+    def _state_roots(self, state) -> dict[str, Node]:
+        return {} if state is None else {"pairs": state}
+
+    def _state_from(self, roots: dict[str, Node], steps: int) -> Node | None:
+        return roots.get("pairs")
 
     def _controller(self, state, z: Node, sound: bool) -> MemorylessController:
         allowed = self.mgr.false if state is None else state & z

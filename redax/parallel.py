@@ -1,29 +1,47 @@
-"""Where sampling runs: in-process, a local process pool, or any `concurrent.futures.Executor`.
+"""Where sampling runs: in-process, a local process pool, Dask, Ray, or any `Executor`.
 
 Tasks are plain functions of picklable arguments returning numpy arrays (CUDD managers and
 their nodes never cross processes: the parent builds the BDDs). A `shared` object (the
 simulator and the over-approximator) is handed to every task as its first argument: in-process
-it is the caller's own object, in a local pool it is sent once to each worker and kept there (so
-a simulator's caches, e.g. a physics world of bodies, survive from task to task), and on another
-executor it travels with each task. Results come back in task order whatever the executor, so
-the same tasks give the same arrays serially and in parallel. Dask (`client.get_executor()`)
-and Ray executors work the same way.
+it is the caller's own object; in a local pool it is sent once to each worker and kept there (so
+a simulator's caches, e.g. a physics world of bodies, survive from task to task); on Dask it is
+scattered to every worker once and on Ray put in the object store once; on any other executor
+it travels with each task. Results come back in task order whatever the executor, so the same
+tasks give the same arrays serially and in parallel.
+
+Workers that die: a local pool whose worker dies (`BrokenProcessPool`) is replaced and every
+task without a result is submitted again; Dask's nanny restarts a dead worker and its scheduler
+re-runs the lost tasks; Ray retries tasks of dead workers (`max_retries`). Each task's result is
+kept once, under its index, so nothing is lost or counted twice.
+
+    with open_executor("dask", scheduler="tcp://head:8786") as ex:   # or workers=2: LocalCluster
+        f = abstract(mgr, spec, system, sampler, overapprox, executor=ex)
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 from tqdm.auto import tqdm
 
 from redax.errors import RedaxError
 
-ExecutorChoice = Executor | str | None
-"""An executor, or "serial" (in-process), "process" (a local pool), "auto" / None (a pool for
-large jobs, in-process otherwise)."""
+ExecutorChoice = Any
+"""An `Executor`, a `LocalPool`, a `DaskExecutor` / `RayExecutor`, or "serial" (in-process),
+"process" (a local pool, one worker per core), "auto" / None (a pool for large jobs,
+in-process otherwise)."""
+
+KINDS = ("auto", "serial", "process", "thread", "dask", "ray")
+"""The executor kinds `open_executor` knows."""
+
+POOL_RESTARTS = 3
+"""How many times a local pool whose worker died is replaced before giving up."""
 
 _WORKER_SHARED: list[Any] = []
 
@@ -36,38 +54,191 @@ def _call_in_worker(fn: Callable[..., Any], *args: Any) -> Any:
     return fn(_WORKER_SHARED[0], *args)
 
 
+def _apply(fn: Callable[..., Any], *args: Any) -> Any:
+    return fn(*args)
+
+
+@dataclass(frozen=True)
+class LocalPool:
+    """A local process pool of `workers` processes (None: one per core), made per call."""
+
+    workers: int | None = None
+
+
+class DaskExecutor:
+    """Tasks on a Dask cluster: `client` (a `distributed.Client`); `share` scatters an object
+    to every worker once. `close` shuts down a cluster this object started."""
+
+    def __init__(self, client: Any, cluster: Any = None) -> None:
+        self.client, self.cluster = client, cluster
+        self._executor = client.get_executor(pure=False)
+
+    def share(self, obj: Any) -> Any:
+        return self.client.scatter(obj, broadcast=True, hash=False)
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+        return self._executor.submit(fn, *args)
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info(n_workers=-1)["workers"])
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+class RayExecutor:
+    """Tasks on Ray (`ray.init` must have run); a task whose worker dies is retried up to
+    `max_retries` times; `share` puts an object in the object store once."""
+
+    def __init__(self, max_retries: int = 3) -> None:
+        ray = _require("ray", "ray")
+        self._ray = ray
+        self._remote = ray.remote(max_retries=max_retries)(_apply)
+
+    def share(self, obj: Any) -> Any:
+        return self._ray.put(obj)
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+        return self._remote.remote(fn, *args).future()
+
+    @property
+    def workers(self) -> int:
+        return int(self._ray.cluster_resources().get("CPU", 1))
+
+    def close(self) -> None:
+        self._ray.shutdown()
+
+
+def _require(module: str, extra: str) -> Any:
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise RedaxError(f"the {extra!r} executor needs {module}: pip install 'redax[{extra}]'"
+                         ) from exc
+
+
+@contextmanager
+def open_executor(kind: str = "auto", *, scheduler: str | None = None,
+                  workers: int | None = None) -> Iterator[ExecutorChoice]:
+    """What `run_tasks` accepts for an executor kind of `KINDS`, closed on exit.
+
+    "dask": a client of the scheduler at `scheduler`, or of a `LocalCluster` of `workers`
+    single-threaded worker processes (default: one per core). "ray": Ray at address `scheduler`
+    (None: a local Ray of `workers` CPUs). "process": a local pool of `workers` processes.
+    "thread": a thread pool. "serial" / "auto": passed through.
+    """
+    if kind not in KINDS:
+        raise RedaxError(f"unknown executor kind {kind!r}: use one of {KINDS}")
+    if scheduler is not None and kind not in ("dask", "ray"):
+        raise RedaxError(f"a scheduler address needs --executor dask or ray, not {kind!r}")
+    if workers is not None and workers < 1:
+        raise RedaxError(f"workers must be >= 1, got {workers}")
+    if kind == "dask":
+        distributed = _require("distributed", "dask")
+        cluster = None
+        if scheduler is None:
+            cluster = distributed.LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                               threads_per_worker=1, processes=True,
+                                               dashboard_address=":0")
+        client = distributed.Client(scheduler if cluster is None else cluster)
+        ex = DaskExecutor(client, cluster)
+        try:
+            yield ex
+        finally:
+            ex.close()
+    elif kind == "ray":
+        ray = _require("ray", "ray")
+        ray.init(address=scheduler, num_cpus=None if scheduler else workers,
+                 include_dashboard=False, ignore_reinit_error=True, log_to_driver=False)
+        ex = RayExecutor()
+        try:
+            yield ex
+        finally:
+            ex.close()
+    elif kind == "thread":
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(workers or os.cpu_count() or 1) as pool:
+            yield pool
+    elif kind == "process":
+        yield LocalPool(workers)
+    else:
+        yield kind
+
+
 def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None,
               executor: ExecutorChoice = "serial", *, large: bool = False,
-              progress: bool = False, desc: str = "sampling") -> list[Any]:
+              progress: bool = False, desc: str = "sampling",
+              on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """`[fn(shared, *t) for t in tasks]` on the chosen executor; `large` tells "auto" to use a
-    local process pool (one worker per core)."""
+    local process pool (one worker per core). `on_result(i, r)` sees each result as it arrives
+    (in completion order), e.g. to checkpoint finished tasks."""
+    pool = executor if isinstance(executor, LocalPool) else None
     kind = executor if isinstance(executor, str) or executor is None else None
-    if kind not in (None, "auto", "serial", "process") and not isinstance(executor, Executor):
-        raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
-                         "or 'auto'")
     if kind in (None, "auto"):
         kind = "process" if large and len(tasks) > 1 else "serial"
+    if kind == "process":
+        pool = LocalPool()
+    if pool is None and kind != "serial" and not hasattr(executor, "submit"):
+        raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
+                         "or 'auto' (open_executor makes Dask and Ray ones)")
     bar = tqdm(total=len(tasks), desc=desc, disable=not progress, leave=False)
+    out: dict[int, Any] = {}
+
+    def keep(i: int, r: Any) -> None:
+        out[i] = r
+        bar.update()
+        if on_result is not None:
+            on_result(i, r)
+
     try:
-        if kind == "serial":
-            out = []
-            for t in tasks:
-                out.append(fn(shared, *t))
-                bar.update()
-            return out
-        if kind == "process":
-            workers = min(os.cpu_count() or 1, len(tasks))
-            with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                     initargs=(shared,)) as pool:
-                return _gather([pool.submit(_call_in_worker, fn, *t) for t in tasks], bar)
-        return _gather([executor.submit(fn, shared, *t) for t in tasks], bar)
+        if pool is None and kind == "serial":
+            for i, t in enumerate(tasks):
+                keep(i, fn(shared, *t))
+        elif pool is not None:
+            _run_pool(fn, tasks, shared, pool.workers, keep, out)
+        else:
+            handle = executor.share(shared) if hasattr(executor, "share") else shared
+            futures = {executor.submit(fn, handle, *t): i for i, t in enumerate(tasks)}
+            _collect(futures, keep)
     finally:
         bar.close()
+    return [out[i] for i in range(len(tasks))]
 
 
-def _gather(futures: list, bar: tqdm) -> list[Any]:
-    out = []
-    for f in futures:
-        out.append(f.result())
-        bar.update()
-    return out
+def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any,
+              workers: int | None, keep: Callable[[int, Any], None], out: dict[int, Any]) -> None:
+    """Local pool; a pool whose worker died is replaced and the unfinished tasks run again."""
+    for attempt in range(POOL_RESTARTS + 1):
+        todo = [i for i in range(len(tasks)) if i not in out]
+        if not todo:
+            return
+        n = min(workers or os.cpu_count() or 1, len(todo))
+        try:
+            with ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
+                                     initargs=(shared,)) as ex:
+                _collect({ex.submit(_call_in_worker, fn, *tasks[i]): i for i in todo}, keep)
+            return
+        except BrokenProcessPool as exc:
+            if attempt == POOL_RESTARTS:
+                raise RedaxError(f"sampling workers died {attempt + 1} times; "
+                                 f"{len(tasks) - len(out)} of {len(tasks)} tasks unfinished"
+                                 ) from exc
+
+
+def _collect(futures: dict[Future, int], keep: Callable[[int, Any], None]) -> None:
+    """Hand each result to `keep` as it completes; the first failure is raised."""
+    pending = set(futures)
+    try:
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in sorted(done, key=futures.__getitem__):
+                keep(futures[f], f.result())
+    finally:
+        for f in pending:
+            f.cancel()

@@ -1,0 +1,195 @@
+"""Checkpoints: resume a game or the sampling stage where an interruption left it.
+
+Game checkpoints (`GameCheckpoint`) are redax bundles (`redax.persist`: atomic, checksummed)
+holding the current iterate `Z_k`, the game's own state (for reach games the allowed pairs, the
+basins `B_0 ⊆ ... ⊆ B_k` and the last pairs; for safety games the last pairs), the trace, and the
+controller so far. `ReachGame.run(checkpoint=Checkpoint(path, every=k, seconds=t))` writes one
+every k iterations or t seconds and when the run ends; `run(resume=path)` restores them, so the
+resumed iteration computes exactly the iterates an uninterrupted run computes (BDDs are
+canonical: the same `Z_k` gives the same `Z_{k+1}`). `load_game_checkpoint(path).controller` is
+the sound controller of the last completed iterate, usable on its own.
+
+Sampling checkpoints (`SamplingCheckpoint`) are `.npz` files of finished tasks: each task's
+successor boxes under a SHA-256 key of everything that determines them (its boxes, controls,
+period, seed, output columns and the over-approximator's repr), so one file serves every
+interface of a system, and a task whose inputs changed is simply sampled again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+import time
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from redax.bdd import Manager, Node
+from redax.errors import PersistError
+from redax.persist import Bundle, read_bundle, write_bundle
+
+GAME_KIND = "game-checkpoint"
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """Where and how often a long computation saves itself: every `every` iterations (tasks)
+    or `seconds` seconds, whichever comes first (None: not on that criterion), and at the end."""
+
+    path: str
+    every: int | None = 1
+    seconds: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.every is not None and self.every < 1:
+            raise PersistError(f"checkpoint every must be >= 1, got {self.every}")
+        if self.seconds is not None and self.seconds < 0:
+            raise PersistError(f"checkpoint seconds must be >= 0, got {self.seconds}")
+
+    def due(self, count: int, last_time: float) -> bool:
+        """Whether `count` units since the last save, or the time since `last_time`, call for
+        a save now."""
+        if self.every is not None and count >= self.every:
+            return True
+        return self.seconds is not None and time.monotonic() - last_time >= self.seconds
+
+
+def as_checkpoint(spec: Checkpoint | str | os.PathLike | None) -> Checkpoint | None:
+    """A `Checkpoint` from a path (saved every iteration) or a `Checkpoint`."""
+    if spec is None or isinstance(spec, Checkpoint):
+        return spec
+    return Checkpoint(os.fspath(spec))
+
+
+# ------------------------------------------------------------------------------------ games
+@dataclass
+class GameCheckpoint:
+    """A saved game: `kind`, the iterate `z`, the named state roots, the trace (dicts of
+    `IterationRecord` fields), whether the fixed point was reached, and the controller so far
+    (None when the checkpoint was written without one)."""
+
+    kind: str
+    z: Node
+    roots: dict[str, Node]
+    trace: list[dict[str, Any]]
+    fixed_point: bool = False
+    controller: Any = None
+    payload: dict[str, Any] = field(default_factory=dict)
+
+
+def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
+                         variables: Mapping[str, Any], z: Node, roots: Mapping[str, Node],
+                         trace: list[dict[str, Any]], fixed_point: bool,
+                         controller: Any = None, stalled: bool = False) -> None:
+    """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
+    iteration changed nothing (the run stopped before checking for the fixed point)."""
+    all_roots = {"z": z, **{f"state:{k}": v for k, v in roots.items()}}
+    ctrl = None
+    if controller is not None:
+        all_roots["controller:allowed"] = controller.allowed
+        all_roots.update({f"controller:level_{k}": v for k, v in enumerate(controller.levels)})
+        ctrl = {"states": list(controller.states), "controls": list(controller.controls),
+                "prec": controller.prec, "levels": len(controller.levels),
+                "kind": controller.kind, "sound": bool(controller.sound)}
+    payload = {"game": kind, "state_roots": list(roots), "trace": trace,
+               "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl}
+    write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
+
+
+def load_game_checkpoint(path: str | os.PathLike, mgr: Manager | None = None) -> GameCheckpoint:
+    """Read a game checkpoint (into `mgr`, or a fresh manager)."""
+    from redax.controller import MemorylessController
+
+    mgr, b = read_bundle(path, mgr, kind=GAME_KIND)
+    p = b.payload
+    try:
+        roots = {k: b.roots[f"state:{k}"] for k in p["state_roots"]}
+        controller = None
+        c = p.get("controller")
+        if c is not None:
+            levels = [b.roots[f"controller:level_{k}"] for k in range(int(c["levels"]))]
+            controller = MemorylessController(
+                mgr, {x: b.variables[x] for x in c["states"]},
+                {u: b.variables[u] for u in c["controls"]}, c["prec"],
+                b.roots["controller:allowed"], levels, c["kind"], c["sound"])
+        return GameCheckpoint(p["game"], b.roots["z"], roots, list(p["trace"]),
+                              bool(p["fixed_point"]), controller, p)
+    except KeyError as exc:
+        raise PersistError(f"{os.fspath(path)!r} lacks the checkpoint field {exc}") from exc
+
+
+# ------------------------------------------------------------------------------------ sampling
+def task_key(arrays: tuple, extra: str) -> str:
+    """SHA-256 of a task's arguments (arrays by dtype, shape and bytes; others by repr)."""
+    h = hashlib.sha256(extra.encode())
+    for a in arrays:
+        if isinstance(a, np.ndarray):
+            a = np.ascontiguousarray(a)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        else:
+            h.update(repr(a).encode())
+        h.update(b"|")
+    return h.hexdigest()
+
+
+class SamplingCheckpoint:
+    """Finished sampling tasks, saved to `checkpoint.path` (an `.npz` file) every `every`
+    tasks or `seconds` seconds and on `flush`; earlier results are read at construction."""
+
+    def __init__(self, checkpoint: Checkpoint | str | os.PathLike) -> None:
+        self.checkpoint = as_checkpoint(checkpoint)
+        self.results: dict[str, tuple[np.ndarray, ...]] = {}
+        self._unsaved, self._last = 0, time.monotonic()
+        path = self.checkpoint.path
+        if os.path.exists(path):
+            try:
+                parts: dict[str, dict[int, np.ndarray]] = {}
+                with np.load(path) as data:
+                    for name in data.files:
+                        key, j = name.rsplit(".", 1)
+                        parts.setdefault(key, {})[int(j)] = data[name]
+                self.results = {k: tuple(v[j] for j in sorted(v)) for k, v in parts.items()}
+            except (OSError, ValueError, zipfile.BadZipFile) as exc:
+                raise PersistError(f"{path!r} is not a readable sampling checkpoint ({exc})"
+                                   ) from exc
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.results
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def get(self, key: str) -> tuple[np.ndarray, ...]:
+        return self.results[key]
+
+    def add(self, key: str, result: tuple[np.ndarray, ...]) -> None:
+        """Record a finished task; save when due."""
+        self.results[key] = tuple(np.asarray(r) for r in result)
+        self._unsaved += 1
+        if self.checkpoint.due(self._unsaved, self._last):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write every result so far atomically (temporary file, fsync, `os.replace`)."""
+        path = self.checkpoint.path
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        arrays = {f"{k}.{j}": r for k, parts in self.results.items()
+                  for j, r in enumerate(parts)}
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".npz")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, **arrays)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        self._unsaved, self._last = 0, time.monotonic()

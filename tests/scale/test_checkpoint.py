@@ -1,0 +1,87 @@
+"""Game checkpoints: an interrupted run resumed from its checkpoint reaches the same winning set,
+controller and trace as an uninterrupted run (BDD equality), in the same and in a fresh manager."""
+
+from __future__ import annotations
+
+import pytest
+
+from redax import ControlPre, DecompCPre, ReachGame, SafetyGame, SynthesisError, compose
+from redax.checkpoint import Checkpoint, load_game_checkpoint
+from redax.errors import PersistError
+from tests.synthesis.drift import CONTROL, STATES, box, drift
+
+
+def _stop_at(k: int):
+    def callback(rec) -> None:
+        if rec.step == k:
+            raise KeyboardInterrupt
+
+    return callback
+
+
+def _same(a, b) -> None:
+    assert a.winning == b.winning and a.steps == b.steps and a.fixed_point == b.fixed_point
+    assert a.controller.allowed == b.controller.allowed
+    assert len(a.controller.levels) == len(b.controller.levels)
+    assert all(x == y for x, y in zip(a.controller.levels, b.controller.levels, strict=True))
+    assert [(r.step, r.states, r.nodes) for r in a.trace] == \
+        [(r.step, r.states, r.nodes) for r in b.trace]
+
+
+@pytest.mark.parametrize("stop", [1, 4, 7])
+def test_resumed_reach_game_equals_the_uninterrupted_one(tmp_path, stop) -> None:
+    mgr, comps = drift(6)
+    target = box(mgr, 0.45, 0.55, 6)
+    pre = DecompCPre(comps, STATES, CONTROL)
+    full = ReachGame(pre, target).run(progress=False)
+    assert full.fixed_point and full.steps > stop + 1
+    path = tmp_path / "game.redax"
+    part = ReachGame(pre, target).run(progress=False, callback=_stop_at(stop),
+                                      checkpoint=Checkpoint(str(path), every=3))
+    assert part.interrupted and part.steps == stop
+    saved = load_game_checkpoint(path, mgr)
+    assert saved.z == part.winning.pred and len(saved.trace) == stop and not saved.fixed_point
+    assert saved.controller.allowed == part.controller.allowed
+    again = ReachGame(pre, target).run(progress=False, resume=path, checkpoint=path)
+    _same(again, full)
+    done = load_game_checkpoint(path, mgr)
+    assert done.fixed_point and done.z == full.winning.pred
+    # resuming a finished run does no more work and changes nothing
+    _same(ReachGame(pre, target).run(progress=False, resume=path), full)
+
+
+def test_resume_in_a_fresh_manager_and_under_a_step_cap(tmp_path) -> None:
+    mgr, comps = drift(6)
+    target = box(mgr, 0.45, 0.55, 6)
+    full = ReachGame(ControlPre(compose(*comps), STATES, CONTROL), target).run(progress=False)
+    path = tmp_path / "g.redax"
+    ReachGame(ControlPre(compose(*comps), STATES, CONTROL), target).run(
+        progress=False, steps=2, checkpoint=Checkpoint(str(path), every=None, seconds=0.0))
+    mgr2, comps2 = drift(6)
+    target2 = box(mgr2, 0.45, 0.55, 6)
+    game2 = ReachGame(ControlPre(compose(*comps2), STATES, CONTROL), target2)
+    capped = game2.run(progress=False, steps=4, resume=path)
+    assert capped.steps == 4 and [r.states for r in capped.trace] == \
+        [r.states for r in full.trace[:4]]
+    resumed = game2.run(progress=False, resume=path)
+    assert resumed.fixed_point and resumed.steps == full.steps
+    assert resumed.winning.count() == full.winning.count()
+    assert [r.states for r in resumed.trace] == [r.states for r in full.trace]
+
+
+def test_resumed_safety_game_and_wrong_kind(tmp_path) -> None:
+    mgr, comps = drift(6)
+    pre = ControlPre(compose(*comps), STATES, CONTROL)
+    safe = box(mgr, 0.0, 0.5, 6)
+    full = SafetyGame(pre, safe).run(progress=False)
+    path = tmp_path / "s.redax"
+    part = SafetyGame(pre, safe).run(progress=False, callback=_stop_at(1), checkpoint=path)
+    assert part.interrupted and not part.sound
+    again = SafetyGame(pre, safe).run(progress=False, resume=path)
+    assert again.winning == full.winning and again.sound and again.steps == full.steps
+    assert again.controller.allowed == full.controller.allowed
+    with pytest.raises(SynthesisError, match="safety game"):
+        ReachGame(pre, safe).run(progress=False, resume=path)
+    path.write_text(path.read_text()[:-40])
+    with pytest.raises(PersistError):
+        SafetyGame(pre, safe).run(progress=False, resume=path)
