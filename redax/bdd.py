@@ -248,6 +248,14 @@ class Manager:
         """Number of live nodes in the manager."""
         return len(self._bdd)
 
+    def memory_in_use(self) -> int:
+        """Bytes CUDD has allocated (0 on the autoref backend)."""
+        if self.backend != "cudd":
+            return 0
+        with warnings.catch_warnings():  # dd warns that 'mem' is in bytes since 0.5.7
+            warnings.simplefilter("ignore", UserWarning)
+            return int(self._bdd.statistics()["mem"])
+
     def dump(self, path: str, roots: Mapping[str, Node]) -> None:
         """Write several named roots to a JSON file."""
         self._bdd.dump(path, roots=dict(roots), filetype="json")
