@@ -238,20 +238,31 @@ SAMPLERS = {"exhaustive": Exhaustive, "shifted": ShiftedGrids, "random": RandomB
 
 def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: Any, *,
                      executor: Any = "auto", seed: int = 0, check: bool = True,
-                     progress: bool = False) -> dict[str, Interface]:
-    """Sample `system` into one interface per component spec of `problem`."""
+                     progress: bool = False, chunk_size: int = 4096,
+                     checkpoint: Any = None) -> dict[str, Interface]:
+    """Sample `system` into one interface per component spec of `problem`; `checkpoint` (a
+    path or `redax.checkpoint.Checkpoint`) keeps the finished sampling tasks of all of them in
+    one file, and a rerun samples only what it lacks."""
+    store = None
+    if checkpoint is not None:
+        from redax.checkpoint import SamplingCheckpoint
+
+        store = SamplingCheckpoint(checkpoint)
     out = {}
     for k, (name, spec) in enumerate(problem.specs.items()):
         out[name] = abstract(problem.mgr, spec, system, sampler, overapprox, executor=executor,
-                             seed=seed + k, check=check, progress=progress)
+                             seed=seed + k, check=check, progress=progress,
+                             chunk_size=chunk_size, checkpoint=store)
     return out
 
 
 def predecessor(problem: Problem, components: Mapping[str, Interface],
-                mode: str = "decomposed", max_nodes: int | None = None) -> Predecessor:
+                mode: str = "decomposed", max_nodes: int | None = None,
+                memory_fraction: float | None = None) -> Predecessor:
     """The controlled predecessor: `monolithic`, `decomposed` or `coarsening` (greedy
-    quantization of Z whenever it has more than `max_nodes` nodes; the budget is the
-    predecessor's `max_nodes` attribute, which a schedule may raise between iterations)."""
+    quantization of Z whenever it has more than `max_nodes` nodes, or, with `memory_fraction`,
+    whenever CUDD uses more than that fraction of the manager's `max_memory`; the node budget is
+    the predecessor's `max_nodes` attribute, which a schedule may raise between iterations)."""
     comps = list(components.values())
     pairs, control = problem.state_pairs, list(problem.controls)
     if mode == "monolithic":
@@ -261,7 +272,7 @@ def predecessor(problem: Problem, components: Mapping[str, Interface],
     if mode == "coarsening":
         from redax.coarsening import CoarseningPre, greedy_quantization
 
-        budget = NodeBudget(max_nodes or 100_000)
+        budget = NodeBudget(max_nodes or 100_000, problem.mgr, memory_fraction)
         pre = CoarseningPre(DecompCPre(comps, pairs, control), greedy_quantization(),
                             max_nodes=budget.value, condition=budget.exceeded)
         pre.budget = budget
@@ -271,13 +282,20 @@ def predecessor(problem: Problem, components: Mapping[str, Interface],
 
 
 class NodeBudget:
-    """A node budget that a schedule can raise while a game runs."""
+    """A node budget that a schedule can raise while a game runs; with `memory_fraction`, also
+    exceeded when CUDD uses more than that fraction of `mgr.max_memory` (the memory cap)."""
 
-    def __init__(self, value: int) -> None:
+    def __init__(self, value: int, mgr: Manager | None = None,
+                 memory_fraction: float | None = None) -> None:
         self.value = int(value)
+        self.mgr, self.memory_fraction = mgr, memory_fraction
 
     def exceeded(self, z: Interface) -> bool:
-        return z.nodes > self.value
+        if z.nodes > self.value:
+            return True
+        cap = getattr(self.mgr, "max_memory", None)
+        return (self.memory_fraction is not None and cap is not None
+                and self.mgr.memory_in_use() > self.memory_fraction * cap)
 
 
 def node_schedule(start: int, stop: int, steps: int) -> list[int]:
@@ -293,13 +311,24 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
                mode: str = "decomposed", steps: int | None = None, max_nodes: int | None = None,
                budgets: Sequence[int] | None = None, progress: bool = False,
                time_budget: float | None = None,
-               callback: Callable[[Any], None] | None = None) -> GameResult:
+               callback: Callable[[Any], None] | None = None, checkpoint: Any = None,
+               resume: Any = None, memory_fraction: float | None = None) -> GameResult:
     """Run the reach (or, with avoid boxes, reach-avoid) game of `problem`.
 
     With `mode="coarsening"`, `budgets[k]` is the node budget of iteration k + 1 (the last one
-    holds afterwards); otherwise the budget is `max_nodes` throughout.
+    holds afterwards); otherwise the budget is `max_nodes` throughout. `checkpoint` / `resume`:
+    see `redax.games` (a resumed run continues the budget schedule where it stopped);
+    `memory_fraction`: see `predecessor`.
     """
-    pre = predecessor(problem, components, mode, budgets[0] if budgets else max_nodes)
+    done = 0
+    if resume is not None:
+        from redax.checkpoint import load_game_checkpoint
+
+        resume = load_game_checkpoint(resume, problem.mgr)
+        done = len(resume.trace)
+    pre = predecessor(problem, components, mode,
+                      budgets[min(done, len(budgets) - 1)] if budgets else max_nodes,
+                      memory_fraction)
     target, safe = problem.target(), problem.safe()
     game = ReachGame(pre, target) if safe is None else ReachAvoidGame(pre, target, safe)
     hook = callback
@@ -311,4 +340,5 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
             if callback is not None:
                 callback(record)
 
-    return game.run(steps=steps, progress=progress, time_budget=time_budget, callback=hook)
+    return game.run(steps=steps, progress=progress, time_budget=time_budget, callback=hook,
+                    checkpoint=checkpoint, resume=resume)

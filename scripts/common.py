@@ -17,7 +17,13 @@ import numpy as np
 
 from controllers import ControllerPolicy, HoldAction, validate
 from controllers.problems import Problem, abstract_problem, synthesize
+from redax.bdd import is_memory_error
+from redax.checkpoint import Checkpoint
+from redax.parallel import KINDS, open_executor
 from redax.persist import save_controller
+
+EXIT_MEMORY = 4
+"""Exit code of a run stopped by the CUDD memory cap (--max-memory)."""
 
 
 class Stopwatch:
@@ -60,10 +66,32 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                         help="closed-loop episodes from random winning states (default: 200)")
     parser.add_argument("--steps", type=int, default=None,
                         help="cap on game iterations (default: run to the fixed point)")
-    parser.add_argument("--executor", default="auto",
-                        choices=["auto", "serial", "process", "thread"],
+    parser.add_argument("--executor", default="auto", choices=list(KINDS),
                         help="where sampling runs: in-process for small jobs and a process pool "
-                             "for large ones (auto), or forced (default: auto)")
+                             "for large ones (auto), forced, or on a Dask / Ray cluster "
+                             "(pip install 'redax[dask]' / 'redax[ray]') (default: auto)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="Dask scheduler (tcp://host:8786) or Ray address; without it "
+                             "dask / ray start local workers (default: none)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local workers of process / thread / dask / ray (default: cores)")
+    parser.add_argument("--chunk-size", type=int, default=512,
+                        help="samples per sampling task (each task's random numbers are seeded "
+                             "by its index, so a result depends on this, never on the executor) "
+                             "(default: 512)")
+    parser.add_argument("--checkpoint", default=None, metavar="FILE",
+                        help="save the game (winning set, controller so far, trace) to FILE and "
+                             "the finished sampling tasks to FILE.samples.npz (default: none)")
+    parser.add_argument("--checkpoint-every", type=int, default=1, metavar="K",
+                        help="save the game checkpoint every K iterations (default: 1)")
+    parser.add_argument("--checkpoint-seconds", type=float, default=None, metavar="T",
+                        help="also save it every T seconds (default: none)")
+    parser.add_argument("--resume", default=None, metavar="FILE",
+                        help="continue the game saved in FILE (and reuse FILE.samples.npz); "
+                             "the result equals an uninterrupted run (default: none)")
+    parser.add_argument("--max-memory", type=int, default=None, metavar="BYTES",
+                        help="cap CUDD's memory; past it the program stops cleanly with exit code "
+                             f"{EXIT_MEMORY}, saving the last sound result (default: no cap)")
     parser.add_argument("--no-progress", action="store_true",
                         help="hide the tqdm progress bars")
     parser.add_argument("--no-figures", action="store_true",
@@ -78,15 +106,44 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
     timed; actions held for the problem's period)."""
     watch = Stopwatch()
     progress = not args.no_progress
-    with watch.time("abstraction"):
-        comps = abstract_problem(problem, system, sampler, overapprox, executor=args.executor,
-                                 seed=args.seed, progress=progress)
-    with watch.time("synthesis"):
-        result = synthesize(problem, comps, mode=mode, steps=args.steps, max_nodes=max_nodes,
-                            budgets=budgets, progress=progress)
+    if args.max_memory is not None:
+        problem.mgr.set_max_memory(args.max_memory)
+    game_file = args.checkpoint or args.resume
+    if game_file is None and args.max_memory is not None:
+        game_file = os.path.join(args.out, "checkpoint.redax")
+    samples_file = game_file + ".samples.npz" if game_file else None
+    checkpoint = None if game_file is None else Checkpoint(
+        game_file, every=args.checkpoint_every if args.checkpoint or args.resume else None,
+        seconds=args.checkpoint_seconds)
+    try:
+        with watch.time("abstraction"), open_executor(
+                args.executor, scheduler=args.scheduler, workers=args.workers) as executor:
+            comps = abstract_problem(problem, system, sampler, overapprox, executor=executor,
+                                     seed=args.seed, progress=progress,
+                                     chunk_size=args.chunk_size, checkpoint=samples_file)
+        with watch.time("synthesis"):
+            result = synthesize(problem, comps, mode=mode, steps=args.steps,
+                                max_nodes=max_nodes, budgets=budgets, progress=progress,
+                                checkpoint=checkpoint, resume=args.resume)
+    except Exception as exc:
+        if not is_memory_error(exc):
+            raise
+        saved = samples_file if samples_file and os.path.exists(samples_file) else None
+        memory_failure(args, f"{exc}", saved and f"{saved} (the finished sampling tasks; "
+                       f"--checkpoint {game_file} reuses them)")
     env_kwargs = problem.env_kwargs if env_kwargs is None else env_kwargs
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "controller.redax")
+    if result.interrupted and "memory" in (result.reason or ""):
+        saved = [game_file]
+        if result.controller is not None:
+            save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
+                            env_kwargs=env_kwargs, game_steps=result.steps, partial=True,
+                            period=problem.period, **save_meta)
+            saved.append(path)
+        memory_failure(args, f"{result.reason} after {result.steps} complete iterations "
+                       f"({result.trace[-1].states if result.trace else 0:,} winning states)",
+                       f"{', '.join(saved)}; continue with --resume {game_file}")
     save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
                     env_kwargs=env_kwargs, abstraction=next(iter(comps.values())).meta,
                     game_steps=result.steps, period=problem.period, **save_meta)
@@ -99,6 +156,17 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
         report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
                           seed=args.seed, winning=result.controller, progress=progress)
     return Run(problem, comps, result, report, watch, path)
+
+
+def memory_failure(args: argparse.Namespace, what: str, saved: str | None) -> None:
+    """Explain a hit of the CUDD memory cap on stderr and exit with `EXIT_MEMORY`."""
+    lines = [f"FAILED: the BDD memory cap --max-memory {args.max_memory} bytes was exceeded: "
+             f"{what.replace('pointer.', 'pointer').rstrip('.')}.",  # dd's message ends in '.'
+             f"The last sound result is saved in {saved}." if saved
+             else "Nothing sound was complete yet (the cap was hit before the game).",
+             "Raise --max-memory, coarsen (--pre coarsening), or use fewer bits."]
+    print("\n".join(lines), file=sys.stderr)
+    raise SystemExit(EXIT_MEMORY)
 
 
 def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
