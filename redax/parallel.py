@@ -179,8 +179,8 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
     local process pool (one worker per core). `on_result(i, r)` sees each result as it arrives
     (in completion order), e.g. to checkpoint finished tasks."""
     pool = executor if isinstance(executor, LocalPool) else None
-    kind = executor if isinstance(executor, str) or executor is None else None
-    if kind in (None, "auto"):
+    kind = "auto" if executor is None else executor if isinstance(executor, str) else None
+    if kind == "auto":
         kind = "process" if large and len(tasks) > 1 else "serial"
     if kind == "process":
         pool = LocalPool()

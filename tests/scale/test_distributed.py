@@ -1,0 +1,110 @@
+"""Distributed sampling: Dask (LocalCluster), Ray and local pools give the serial interface (BDD
+equality, same seed); a worker that dies has its batch re-run, nothing lost or counted twice;
+checkpointed sampling resumes with only the missing tasks."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+from envs import DubinsSimulator
+from redax import Manager
+from redax.abstraction import build, sample
+from redax.checkpoint import SamplingCheckpoint
+from redax.examples import dubins_specs
+from redax.overapprox import Empirical
+from redax.parallel import LocalPool, open_executor, run_tasks
+from redax.samplers import RandomBoxes
+
+from .helpers import Counting, KillsItsWorkerOnce
+
+EMP = {"k": 4, "relative": 0.1}
+CHUNK = 400  # 3000 random boxes: 8 tasks
+
+
+def _args(overapprox=None):
+    return (dubins_specs(5)[0], DubinsSimulator(), RandomBoxes(3000, 0.1, seed=3),
+            overapprox or Empirical(**EMP))
+
+
+def _same_samples(a, b) -> None:
+    for f in ("in_lo", "in_hi", "out_lo", "out_hi", "ok"):
+        assert np.array_equal(getattr(a, f), getattr(b, f))
+    assert a.meta == b.meta
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return sample(*_args(), executor="serial", chunk_size=CHUNK)
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    pytest.importorskip("distributed", reason="the dask extra is not installed")
+    with open_executor("dask", workers=2) as ex:
+        yield ex
+
+
+def test_dask_local_cluster_sampling_equals_serial(serial, dask_cluster) -> None:
+    assert dask_cluster.workers == 2
+    on_dask = sample(*_args(), executor=dask_cluster, chunk_size=CHUNK)
+    _same_samples(on_dask, serial)
+    mgr = Manager()
+    a, b = build(mgr, serial, check=False), build(mgr, on_dask, check=False)
+    assert a.pred == b.pred and a.count_nb() > 0 and a.meta["sound"] is False
+
+
+def test_a_dead_dask_worker_has_its_batch_rerun(serial, dask_cluster, tmp_path) -> None:
+    marker = tmp_path / "died"
+    res = sample(*_args(KillsItsWorkerOnce(str(marker), **EMP)), executor=dask_cluster,
+                 chunk_size=CHUNK)
+    assert marker.exists()  # a worker did die
+    _same_samples(res, serial)
+
+
+def test_a_dead_pool_worker_has_its_batch_rerun(serial, tmp_path) -> None:
+    marker = tmp_path / "died"
+    res = sample(*_args(KillsItsWorkerOnce(str(marker), **EMP)), executor=LocalPool(2),
+                 chunk_size=CHUNK)
+    assert marker.exists()
+    _same_samples(res, serial)
+
+
+def test_results_come_once_per_task_in_task_order(dask_cluster) -> None:
+    seen = []
+    out = run_tasks(_square, [(k,) for k in range(30)], 1, dask_cluster,
+                    on_result=lambda i, r: seen.append(i))
+    assert out == [k * k + 1 for k in range(30)] and sorted(seen) == list(range(30))
+
+
+def _square(shared: int, k: int) -> int:
+    return k * k + shared
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None,
+                    reason="the ray extra is not installed (pip install 'redax[ray]')")
+def test_ray_sampling_equals_serial(serial) -> None:
+    with open_executor("ray", workers=2) as ex:
+        on_ray = sample(*_args(), executor=ex, chunk_size=CHUNK)
+    _same_samples(on_ray, serial)
+
+
+def test_checkpointed_sampling_resumes_with_the_missing_tasks(serial, tmp_path) -> None:
+    path = tmp_path / "samples.npz"
+    stopped = Counting(stop_at=4, **EMP)
+    with pytest.raises(KeyboardInterrupt):
+        sample(*_args(stopped), executor="serial", chunk_size=CHUNK, checkpoint=str(path))
+    assert len(SamplingCheckpoint(str(path))) == 3  # the three finished tasks were kept
+    again = Counting(**EMP)
+    res = sample(*_args(again), executor="serial", chunk_size=CHUNK, checkpoint=str(path))
+    assert again.calls == 8 - 3
+    _same_samples(res, serial)
+    cached = Counting(**EMP)
+    _same_samples(sample(*_args(cached), executor="serial", chunk_size=CHUNK,
+                         checkpoint=str(path)), serial)
+    assert cached.calls == 0
+    other = Counting(**{**EMP, "k": 5})  # another over-approximator: nothing is reused
+    sample(*_args(other), executor="serial", chunk_size=CHUNK, checkpoint=str(path))
+    assert other.calls == 8
