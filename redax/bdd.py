@@ -10,9 +10,13 @@ several times slower) is used with a warning. Dynamic reordering is off unless a
 
 from __future__ import annotations
 
+import os
 import re
+import tempfile
+import threading
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from redax.errors import BDDMemoryError, SignatureMismatchError, SpaceError, UnknownVariableError
@@ -258,11 +262,15 @@ class Manager:
 
     def dump(self, path: str, roots: Mapping[str, Node]) -> None:
         """Write several named roots to a JSON file."""
-        self._bdd.dump(path, roots=dict(roots), filetype="json")
+        path = os.path.abspath(path)
+        with _private_cwd():
+            self._bdd.dump(path, roots=dict(roots), filetype="json")
 
     def load(self, path: str) -> dict[str, Node]:
         """Read named roots from a JSON file written by `dump` (declares missing bits)."""
-        roots = self._bdd.load(path)
+        path = os.path.abspath(path)
+        with _private_cwd():
+            roots = self._bdd.load(path)
         if not isinstance(roots, dict):
             roots = {str(i): r for i, r in enumerate(roots)}
         return roots
@@ -271,6 +279,23 @@ class Manager:
     def raw(self) -> Any:
         """The underlying `dd` manager, for backend-specific tuning only."""
         return self._bdd
+
+
+_CWD_LOCK = threading.Lock()
+
+
+@contextmanager
+def _private_cwd() -> Iterator[None]:
+    """dd's JSON dump and load keep a temporary shelf in `./__shelve__` and fail when that folder
+    exists: two processes (or threads) saving in one folder at once collide. Run them in a
+    private temporary folder instead (paths must be absolute)."""
+    with _CWD_LOCK, tempfile.TemporaryDirectory() as tmp:
+        old = os.getcwd()
+        os.chdir(tmp)
+        try:
+            yield
+        finally:
+            os.chdir(old)
 
 
 def is_memory_error(exc: BaseException) -> bool:
