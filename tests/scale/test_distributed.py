@@ -13,8 +13,8 @@ from envs import DubinsSimulator
 from redax import Manager
 from redax.abstraction import build, sample
 from redax.checkpoint import SamplingCheckpoint
-from redax.examples import dubins_specs
-from redax.overapprox import Empirical
+from redax.examples import dubins_box, dubins_specs
+from redax.overapprox import Empirical, SoundBox
 from redax.parallel import LocalPool, open_executor, run_tasks
 from redax.samplers import RandomBoxes
 
@@ -108,3 +108,16 @@ def test_checkpointed_sampling_resumes_with_the_missing_tasks(serial, tmp_path) 
     other = Counting(**{**EMP, "k": 5})  # another over-approximator: nothing is reused
     sample(*_args(other), executor="serial", chunk_size=CHUNK, checkpoint=str(path))
     assert other.calls == 8
+
+
+def test_partial_interfaces_built_by_workers_merge_to_the_parent_build() -> None:
+    from redax.distbuild import build_in_workers
+
+    sound = sample(dubins_specs(5)[2], DubinsSimulator(), RandomBoxes(2000, 0.1, seed=4),
+                   SoundBox(dubins_box), executor="serial")
+    mgr = Manager()
+    whole = build(mgr, sound)
+    for parts, ex in ((5, LocalPool(2)), (3, "serial")):
+        merged = build_in_workers(mgr, sound, ex, parts=parts)
+        assert merged.pred == whole.pred and merged.meta["merge"] == f"workers x{parts}"
+    assert whole.count_nb() > 0
