@@ -4,9 +4,11 @@ Tasks are plain functions of picklable arguments returning numpy arrays (CUDD ma
 their nodes never cross processes: the parent builds the BDDs). A `shared` object (the
 simulator and the over-approximator) is handed to every task as its first argument: in-process
 it is the caller's own object; in a local pool it is sent once to each worker and kept there (so
-a simulator's caches, e.g. a physics world of bodies, survive from task to task); on Dask it is
-scattered to every worker once and on Ray put in the object store once; on any other executor
-it travels with each task. Results come back in task order whatever the executor, so the same
+a simulator's caches, e.g. a physics world of bodies, survive from task to task; a pool from
+`open_executor` lives across calls and keeps them from call to call while the same objects are
+shared); on Dask it is scattered to every worker once per shared object (kept across calls);
+on Ray put in the object store once per call; on any other executor it travels with each
+task. Results come back in task order whatever the executor, so the same
 tasks give the same arrays serially and in parallel.
 
 Workers that die: a local pool whose worker dies (`BrokenProcessPool`) is replaced and every
@@ -21,11 +23,11 @@ kept once, under its index, so nothing is lost or counted twice.
 from __future__ import annotations
 
 import os
+import pickle
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
-from dataclasses import dataclass
 from typing import Any
 
 from tqdm.auto import tqdm
@@ -58,11 +60,50 @@ def _apply(fn: Callable[..., Any], *args: Any) -> Any:
     return fn(*args)
 
 
-@dataclass(frozen=True)
-class LocalPool:
-    """A local process pool of `workers` processes (None: one per core), made per call."""
+_WORKER_CACHE: dict[str, Any] = {}
 
-    workers: int | None = None
+
+def _call_cached(token: str, blob: bytes, fn: Callable[..., Any], *args: Any) -> Any:
+    shared = _WORKER_CACHE.get(token)
+    if shared is None:  # keep the latest shared object only
+        _WORKER_CACHE.clear()
+        shared = _WORKER_CACHE[token] = pickle.loads(blob)
+    return fn(shared, *args)
+
+
+def _identity(obj: Any) -> tuple[int, ...]:
+    return tuple(map(id, obj)) if isinstance(obj, tuple) else (id(obj),)
+
+
+class LocalPool:
+    """A local process pool of `workers` processes (None: one per core). By default a pool is
+    made per call; `persistent=True` keeps one pool until `close` (`open_executor` does)."""
+
+    def __init__(self, workers: int | None = None, persistent: bool = False) -> None:
+        self.workers, self.persistent = workers, persistent
+        self._pool: ProcessPoolExecutor | None = None
+        self._shared: dict[tuple[int, ...], tuple[Any, str, bytes]] = {}
+
+    def __repr__(self) -> str:
+        return f"LocalPool(workers={self.workers}, persistent={self.persistent})"
+
+    def pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
+        return self._pool
+
+    def token(self, shared: Any) -> tuple[str, bytes]:
+        """A token and the pickle of `shared`, the same while the same objects are shared."""
+        key = _identity(shared)
+        if key not in self._shared:  # the objects are kept, so their ids are not reused
+            self._shared[key] = (shared, f"{os.getpid()}-{len(self._shared)}-{key}",
+                                 pickle.dumps(shared))
+        return self._shared[key][1:]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+        self._pool, self._shared = None, {}
 
 
 class DaskExecutor:
@@ -72,9 +113,15 @@ class DaskExecutor:
     def __init__(self, client: Any, cluster: Any = None) -> None:
         self.client, self.cluster = client, cluster
         self._executor = client.get_executor(pure=False)
+        self._shared: dict[tuple[int, ...], tuple[Any, Any]] = {}
 
     def share(self, obj: Any) -> Any:
-        return self.client.scatter(obj, broadcast=True, hash=False)
+        """A future of `obj` on every worker, scattered once while the same objects are
+        shared (the workers keep one deserialized copy, with its caches)."""
+        key = _identity(obj)
+        if key not in self._shared:
+            self._shared[key] = (obj, self.client.scatter(obj, broadcast=True, hash=False))
+        return self._shared[key][1]
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
         return self._executor.submit(fn, *args)
@@ -84,6 +131,7 @@ class DaskExecutor:
         return len(self.client.scheduler_info(n_workers=-1)["workers"])
 
     def close(self) -> None:
+        self._shared = {}
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
@@ -166,7 +214,11 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
         with ThreadPoolExecutor(workers or os.cpu_count() or 1) as pool:
             yield pool
     elif kind == "process":
-        yield LocalPool(workers)
+        pool = LocalPool(workers, persistent=True)
+        try:
+            yield pool
+        finally:
+            pool.close()
     else:
         yield kind
 
@@ -201,7 +253,7 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
             for i, t in enumerate(tasks):
                 keep(i, fn(shared, *t))
         elif pool is not None:
-            _run_pool(fn, tasks, shared, pool.workers, keep, out)
+            _run_pool(fn, tasks, shared, pool, keep, out)
         else:
             handle = executor.share(shared) if hasattr(executor, "share") else shared
             futures = {executor.submit(fn, handle, *t): i for i, t in enumerate(tasks)}
@@ -211,20 +263,29 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
     return [out[i] for i in range(len(tasks))]
 
 
-def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any,
-              workers: int | None, keep: Callable[[int, Any], None], out: dict[int, Any]) -> None:
+def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any, pool: LocalPool,
+              keep: Callable[[int, Any], None], out: dict[int, Any]) -> None:
     """Local pool; a pool whose worker died is replaced and the unfinished tasks run again."""
     for attempt in range(POOL_RESTARTS + 1):
         todo = [i for i in range(len(tasks)) if i not in out]
         if not todo:
             return
-        n = min(workers or os.cpu_count() or 1, len(todo))
         try:
-            with ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
-                                     initargs=(shared,)) as ex:
-                _collect({ex.submit(_call_in_worker, fn, *tasks[i]): i for i in todo}, keep)
+            if pool.persistent:
+                token, blob = pool.token(shared)
+                ex = pool.pool()
+                _collect({ex.submit(_call_cached, token, blob, fn, *tasks[i]): i
+                          for i in todo}, keep)
+            else:
+                n = min(pool.workers or os.cpu_count() or 1, len(todo))
+                with ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
+                                         initargs=(shared,)) as ex:
+                    _collect({ex.submit(_call_in_worker, fn, *tasks[i]): i for i in todo},
+                             keep)
             return
         except BrokenProcessPool as exc:
+            if pool.persistent:
+                pool.close()
             if attempt == POOL_RESTARTS:
                 raise RedaxError(f"sampling workers died {attempt + 1} times; "
                                  f"{len(tasks) - len(out)} of {len(tasks)} tasks unfinished"

@@ -64,12 +64,19 @@ def test_a_dead_dask_worker_has_its_batch_rerun(serial, dask_cluster, tmp_path) 
     _same_samples(res, serial)
 
 
-def test_a_dead_pool_worker_has_its_batch_rerun(serial, tmp_path) -> None:
+@pytest.mark.parametrize("persistent", [False, True])
+def test_a_dead_pool_worker_has_its_batch_rerun(serial, tmp_path, persistent) -> None:
     marker = tmp_path / "died"
-    res = sample(*_args(KillsItsWorkerOnce(str(marker), **EMP)), executor=LocalPool(2),
-                 chunk_size=CHUNK)
-    assert marker.exists()
-    _same_samples(res, serial)
+    pool = LocalPool(2, persistent=persistent)
+    try:
+        res = sample(*_args(KillsItsWorkerOnce(str(marker), **EMP)), executor=pool,
+                     chunk_size=CHUNK)
+        assert marker.exists()
+        _same_samples(res, serial)
+        if persistent:  # the replaced pool serves the next call
+            _same_samples(sample(*_args(), executor=pool, chunk_size=CHUNK), serial)
+    finally:
+        pool.close()
 
 
 def test_results_come_once_per_task_in_task_order(dask_cluster) -> None:

@@ -1,0 +1,158 @@
+"""Benchmark: sampling on 1 and 2 local workers, per-task overhead, and where the BDDs are built.
+
+    python scripts/bench_scale.py [--executors process dask ray] [--workers 1 2]
+                                  [--chunk-size 512] [--repeat 2] [--tasks 200] [--out f.json]
+
+Tables:
+- overhead: `--tasks` tiny tasks (a 100-float array back) per executor with 2 workers; the
+  wall time per task is what a task costs beyond its own work;
+- lander: the six interfaces of the lunar lander `--preset small` (shifted grids, empirical
+  over-approximator, pymunk, 9-frame period) sampled then built, on each executor with each
+  number of workers: cold (a new simulator, so each worker first builds its pymunk worlds, one
+  per batch size) and warm (minimum over `--repeat` more runs with the same simulator, whose
+  worlds the workers keep); cluster start-up excluded and reported apart; `speedup_*` is
+  against the first worker count of the same executor; all interfaces must be equal;
+- build: the BDDs of the same samples built in the parent (`build`) or by 2 workers in their own
+  managers and merged by shared refinement (`redax.distbuild`).
+The machine may be shared: `load` is the 1-minute load average before and after each row.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from controllers.problems import lander_empirical, lander_problem  # noqa: E402
+from envs import LanderSimulator, paper_to_action  # noqa: E402
+from redax.abstraction import build, sample  # noqa: E402
+from redax.distbuild import build_in_workers  # noqa: E402
+from redax.parallel import LocalPool, open_executor, run_tasks  # noqa: E402
+from redax.samplers import ShiftedGrids  # noqa: E402
+
+
+def _tiny(shared: object, k: int) -> np.ndarray:
+    return np.full(100, float(k))
+
+
+def load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def executor_of(kind: str, workers: int):
+    """A context manager yielding the executor and, on entry, its start-up seconds."""
+    if kind == "process":
+        return open_executor("process", workers=workers)
+    return open_executor(kind, workers=workers)
+
+
+def overhead(kinds: list[str], tasks: int) -> list[dict]:
+    rows = []
+    for kind in ["serial", *kinds]:
+        t0 = time.perf_counter()
+        with executor_of(kind, 2) as ex:
+            start = time.perf_counter() - t0
+            l0, t1 = load(), time.perf_counter()
+            out = run_tasks(_tiny, [(k,) for k in range(tasks)], None, ex)
+            wall = time.perf_counter() - t1
+        assert len(out) == tasks and out[-1][0] == tasks - 1
+        rows.append({"executor": kind, "tasks": tasks, "startup_s": start, "wall_s": wall,
+                     "per_task_ms": 1000 * wall / tasks, "load": [l0, load()]})
+    return rows
+
+
+def lander_run(ex, chunk: int, sim, emp) -> tuple[dict, float, float]:
+    """Sample and build the six lander interfaces on `ex`: their sizes and the seconds of
+    sampling and of building."""
+    problem = lander_problem(paper_to_action, "small", 9)
+    t0 = time.perf_counter()
+    samples = {n: sample(spec, sim, ShiftedGrids(), emp, executor=ex, chunk_size=chunk, seed=k)
+               for k, (n, spec) in enumerate(problem.specs.items())}
+    t1 = time.perf_counter()
+    comps = {n: build(problem.mgr, s) for n, s in samples.items()}
+    t2 = time.perf_counter()
+    return {n: (c.count_nb(), c.nodes) for n, c in comps.items()}, t1 - t0, t2 - t1
+
+
+def lander(kinds: list[str], workers: list[int], chunk: int, repeat: int) -> list[dict]:
+    """Per executor and worker count: a cold run (a new simulator: every worker builds its
+    pymunk worlds) and `repeat` warm runs (the same simulator objects: the workers keep their
+    worlds), the warm minimum kept."""
+    rows, reference = [], None
+    for kind in kinds:
+        base = None
+        for n in workers:
+            t0 = time.perf_counter()
+            with executor_of(kind, n) as ex:
+                start = time.perf_counter() - t0
+                l0 = load()
+                sim, emp = LanderSimulator(), lander_empirical()
+                counts, cold, build_s = lander_run(ex, chunk, sim, emp)
+                warm = min(lander_run(ex, chunk, sim, emp)[1] for _ in range(repeat))
+            reference = reference or counts
+            if counts != reference:
+                raise SystemExit(f"{kind} x{n} gave other interfaces than the first executor")
+            base = base or (cold, warm)
+            rows.append({"executor": kind, "workers": n, "startup_s": start,
+                         "cold_sample_s": cold, "warm_sample_s": warm, "build_s": build_s,
+                         "speedup_cold": base[0] / cold, "speedup_warm": base[1] / warm,
+                         "load": [l0, load()]})
+    return rows
+
+
+def builds(chunk: int) -> list[dict]:
+    problem = lander_problem(paper_to_action, "small", 9)
+    sim, emp = LanderSimulator(), lander_empirical()
+    samples = [sample(spec, sim, ShiftedGrids(), emp, executor=LocalPool(2), chunk_size=chunk,
+                      seed=k) for k, spec in enumerate(problem.specs.values())]
+    t0 = time.perf_counter()
+    parent = [build(problem.mgr, s) for s in samples]
+    t1 = time.perf_counter()
+    workers = [build_in_workers(problem.mgr, s, LocalPool(2), parts=4) for s in samples]
+    t2 = time.perf_counter()
+    if any(a.pred != b.pred for a, b in zip(parent, workers, strict=True)):
+        raise SystemExit("the worker-built interfaces differ from the parent's")
+    return [{"build": "parent", "seconds": t1 - t0},
+            {"build": "2 workers, 4 parts, tree of refine", "seconds": t2 - t1}]
+
+
+def table(rows: list[dict], title: str) -> None:
+    print(f"\n{title}")
+    keys = list(rows[0])
+    print("  ".join(f"{k:>12}" for k in keys))
+    for r in rows:
+        print("  ".join(f"{v:>12.3f}" if isinstance(v, float) else f"{str(v):>12}"
+                        for v in r.values()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--executors", nargs="+", default=["process", "dask"],
+                   choices=["process", "dask", "ray"], help="(default: process dask)")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="(default: 1 2)")
+    p.add_argument("--chunk-size", type=int, default=512, help="samples per task (default: 512)")
+    p.add_argument("--repeat", type=int, default=2, help="runs per row, minimum kept (default: 2)")
+    p.add_argument("--tasks", type=int, default=200, help="tiny tasks for the overhead table")
+    p.add_argument("--out", default=None, help="also write the tables to this JSON file")
+    args = p.parse_args(argv)
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()}")
+    result = {"cores": os.cpu_count(), "overhead": overhead(args.executors, args.tasks)}
+    table(result["overhead"], "per-task overhead (2 workers)")
+    result["lander"] = lander(args.executors, args.workers, args.chunk_size, args.repeat)
+    table(result["lander"], f"lunar lander --preset small, chunks of {args.chunk_size} samples")
+    result["build"] = builds(args.chunk_size)
+    table(result["build"], "building the lander interfaces from the same samples")
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(result, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
