@@ -2,6 +2,8 @@
 
 from redax.abstraction import InterfaceSpec, abstract
 from redax.bdd import Manager
+from redax.checkpoint import Checkpoint, GameCheckpoint, load_game_checkpoint
+from redax.distbuild import build_in_workers
 from redax.errors import (
     BDDMemoryError,
     CompositionError,
@@ -34,6 +36,7 @@ from redax.ops import (
     shared_refinable,
 )
 from redax.overapprox import Empirical, GrowthBound, SoundBox
+from redax.parallel import LocalPool, open_executor
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
@@ -67,3 +70,5 @@ __all__ += [
     "MemorylessController", "ReachAvoidGame", "ReachGame", "SafetyGame",
     "downsample_with_progress", "greedy_quantization",
 ]
+__all__ += ["Checkpoint", "GameCheckpoint", "LocalPool", "build_in_workers",
+            "load_game_checkpoint", "open_executor"]
