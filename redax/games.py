@@ -8,6 +8,8 @@
 so an interrupted run (KeyboardInterrupt, e.g. from the callback; a time budget; CUDD's memory cap)
 returns the last completed iterate and its controller. A safety iterate is an over-approximation
 of the winning set until the fixed point: an interrupted safety result says `sound=False`.
+`run(checkpoint=...)` saves the iterate, the game state and the trace as it goes, and
+`run(resume=...)` continues from such a file to the same result (`redax.checkpoint`).
 """
 
 from __future__ import annotations

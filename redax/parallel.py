@@ -2,14 +2,15 @@
 
 Tasks are plain functions of picklable arguments returning numpy arrays (CUDD managers and
 their nodes never cross processes: the parent builds the BDDs). A `shared` object (the
-simulator and the over-approximator) is handed to every task as its first argument: in-process
-it is the caller's own object; in a local pool it is sent once to each worker and kept there (so
-a simulator's caches, e.g. a physics world of bodies, survive from task to task; a pool from
-`open_executor` lives across calls and keeps them from call to call while the same objects are
-shared); on Dask it is scattered to every worker once per shared object (kept across calls);
-on Ray put in the object store once per call; on any other executor it travels with each
-task. Results come back in task order whatever the executor, so the same
-tasks give the same arrays serially and in parallel.
+simulator and the over-approximator) is handed to every task as its first argument, and each
+worker keeps one copy of it, so a simulator's caches (e.g. a physics world of bodies) survive
+from task to task: in-process it is the caller's own object; a pool made per call sends it once
+to each worker; a pool from `open_executor` lives across calls and sends its pickle with each
+task, unpickled once per worker while the same objects are shared; Dask scatters it to every
+worker once per shared object; Ray puts it in the object store once per call; any other
+executor sends it with each task. Shared objects are recognised by identity: do not mutate
+them while an executor is open. Results come back in task order whatever the executor, so the
+same tasks give the same arrays serially and in parallel.
 
 Workers that die: a local pool whose worker dies (`BrokenProcessPool`) is replaced and every
 task without a result is submitted again; Dask's nanny restarts a dead worker and its scheduler
