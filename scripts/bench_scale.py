@@ -13,7 +13,8 @@ Tables:
   worlds the workers keep); cluster start-up excluded and reported apart; `speedup_*` is
   against the first worker count of the same executor; all interfaces must be equal;
 - build: the BDDs of the same samples built in the parent (`build`) or by 2 workers in their own
-  managers and merged by shared refinement (`redax.distbuild`).
+  managers and merged by shared refinement (`redax.distbuild`);
+- capacity (before and after): the speed-up 2 processes of pure Python get right now.
 The machine may be shared: `load` is the 1-minute load average before and after each row.
 """
 
@@ -38,6 +39,27 @@ from redax.samplers import ShiftedGrids  # noqa: E402
 
 def _tiny(shared: object, k: int) -> np.ndarray:
     return np.full(100, float(k))
+
+
+def _burn(n: int) -> float:
+    t0, acc = time.perf_counter(), 0
+    for i in range(n):
+        acc += i * i
+    return time.perf_counter() - t0
+
+
+def capacity(n: int = 10_000_000) -> list[dict]:
+    """What the machine offers now: one pure-Python job alone, then one on each of 2
+    processes; `available` = 2 t1 / t2 is the best speed-up 2 workers can reach."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = _burn(n)
+    with ProcessPoolExecutor(2) as ex:
+        t0 = time.perf_counter()
+        list(ex.map(_burn, [n, n]))
+        two = time.perf_counter() - t0
+    return [{"one_job_s": one, "two_jobs_2_procs_s": two, "available": 2 * one / two,
+             "load": load()}]
 
 
 def load() -> float:
@@ -142,12 +164,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default=None, help="also write the tables to this JSON file")
     args = p.parse_args(argv)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()}")
-    result = {"cores": os.cpu_count(), "overhead": overhead(args.executors, args.tasks)}
+    result = {"cores": os.cpu_count(), "capacity": capacity()}
+    table(result["capacity"], "machine capacity now (a shared machine offers less than 2x)")
+    result["overhead"] = overhead(args.executors, args.tasks)
     table(result["overhead"], "per-task overhead (2 workers)")
     result["lander"] = lander(args.executors, args.workers, args.chunk_size, args.repeat)
     table(result["lander"], f"lunar lander --preset small, chunks of {args.chunk_size} samples")
     result["build"] = builds(args.chunk_size)
     table(result["build"], "building the lander interfaces from the same samples")
+    result["capacity_after"] = capacity()
+    table(result["capacity_after"], "machine capacity after")
     if args.out:
         with open(args.out, "w") as fh:
             json.dump(result, fh, indent=2)
