@@ -7,7 +7,7 @@ worker keeps one copy of it, so a simulator's caches (e.g. a physics world of bo
 from task to task: in-process it is the caller's own object; a pool made per call sends it once
 to each worker; a pool from `open_executor` lives across calls and sends its pickle with each
 task, unpickled once per worker while the same objects are shared; Dask scatters it to every
-worker once per shared object; Ray puts it in the object store once per call; any other
+worker once per shared object; Ray puts its pickle in the object store once; any other
 executor sends it with each task. Shared objects are recognised by identity: do not mutate
 them while an executor is open. Results come back in task order whatever the executor, so the
 same tasks give the same arrays serially and in parallel.
@@ -29,6 +29,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 from tqdm.auto import tqdm
@@ -138,19 +139,34 @@ class DaskExecutor:
             self.cluster.close()
 
 
+@dataclass(frozen=True)
+class _RayShared:
+    token: str
+    ref: Any  # ray.ObjectRef of the pickle of the shared object
+
+
 class RayExecutor:
     """Tasks on Ray (`ray.init` must have run); a task whose worker dies is retried up to
-    `max_retries` times; `share` puts an object in the object store once."""
+    `max_retries` times; `share` puts the pickle of an object in the object store once, and
+    each worker process unpickles it once (so its caches survive from task to task)."""
 
     def __init__(self, max_retries: int = 3) -> None:
         ray = _require("ray", "ray")
         self._ray = ray
         self._remote = ray.remote(max_retries=max_retries)(_apply)
+        self._shared: dict[tuple[int, ...], tuple[Any, _RayShared]] = {}
 
-    def share(self, obj: Any) -> Any:
-        return self._ray.put(obj)
+    def share(self, obj: Any) -> _RayShared:
+        key = _identity(obj)
+        if key not in self._shared:
+            token = f"ray-{os.getpid()}-{len(self._shared)}-{key}"
+            self._shared[key] = (obj, _RayShared(token, self._ray.put(pickle.dumps(obj))))
+        return self._shared[key][1]
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+        if args and isinstance(args[0], _RayShared):
+            h = args[0]
+            return self._remote.remote(_call_cached, h.token, h.ref, fn, *args[1:]).future()
         return self._remote.remote(fn, *args).future()
 
     @property
@@ -158,6 +174,7 @@ class RayExecutor:
         return int(self._ray.cluster_resources().get("CPU", 1))
 
     def close(self) -> None:
+        self._shared = {}
         self._ray.shutdown()
 
 
