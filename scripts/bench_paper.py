@@ -55,16 +55,18 @@ def decomposition_table(bits: int, samples: int, seed: int, repeat: int) -> list
             pre = ControlPre(parts[0], problem.state_pairs, list(problem.controls))
         else:
             pre = DecompCPre(parts, problem.state_pairs, list(problem.controls))
-        times = []
+        times, cpu = [], []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             result = ReachGame(pre, target).run(progress=False)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         rows.append({"decomposition": label, "compose_seconds": compose_s,
-                     "reach_game_seconds": min(times), "steps": result.steps,
-                     "winning_states": result.trace[-1].states})
-        print(f"{label:42s} compose {_fmt(compose_s):>8s}  reach game {min(times):8.3f} s  "
-              f"({result.steps} steps, {result.trace[-1].states} states)", flush=True)
+                     "reach_game_seconds": min(times), "reach_game_cpu_seconds": min(cpu),
+                     "steps": result.steps, "winning_states": result.trace[-1].states})
+        print(f"{label:42s} compose {_fmt(compose_s):>8s}  reach game {min(times):8.3f} s "
+              f"(CPU {min(cpu):.3f} s, {result.steps} steps, {result.trace[-1].states} states)",
+              flush=True)
     return rows
 
 
@@ -96,11 +98,12 @@ def write_outputs(out: str, rows: list[dict], curve: dict, machine: str) -> None
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, "decomposition.json"), "w") as fh:
         json.dump({"machine": machine, "rows": rows}, fh, indent=2)
-    lines = ["| Decomposition | Compose runtime (s) | Reach game runtime (s) |",
-             "|---|---|---|"]
+    lines = ["| Decomposition | Compose runtime (s) | Reach game runtime (s) "
+             "| Reach game CPU (s) |", "|---|---|---|---|"]
     for r in rows:
         c = "n/a" if r["compose_seconds"] is None else f"{r['compose_seconds']:.3f}"
-        lines.append(f"| {r['decomposition']} | {c} | {r['reach_game_seconds']:.3f} |")
+        lines.append(f"| {r['decomposition']} | {c} | {r['reach_game_seconds']:.3f} | "
+                     f"{r['reach_game_cpu_seconds']:.3f} |")
     with open(os.path.join(out, "decomposition.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.join(out, "random_samples.json"), "w") as fh:
