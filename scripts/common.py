@@ -87,8 +87,9 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
     parser.add_argument("--checkpoint-seconds", type=float, default=None, metavar="T",
                         help="also save it every T seconds (default: none)")
     parser.add_argument("--resume", default=None, metavar="FILE",
-                        help="continue the game saved in FILE (and reuse FILE.samples.npz); "
-                             "the result equals an uninterrupted run (default: none)")
+                        help="continue the game saved in FILE (and reuse FILE.samples.npz), "
+                             "saving to it unless --checkpoint is given; the result equals an "
+                             "uninterrupted run (default: none)")
     parser.add_argument("--max-memory", type=int, default=None, metavar="BYTES",
                         help="cap CUDD's memory; past it the program stops cleanly with exit code "
                              f"{EXIT_MEMORY}, saving the last sound result (default: no cap)")
