@@ -93,6 +93,9 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
     parser.add_argument("--max-memory", type=int, default=None, metavar="BYTES",
                         help="cap CUDD's memory; past it the program stops cleanly with exit code "
                              f"{EXIT_MEMORY}, saving the last sound result (default: no cap)")
+    parser.add_argument("--coarsen-memory", type=float, default=None, metavar="FRACTION",
+                        help="with --pre coarsening and --max-memory: also coarsen whenever CUDD "
+                             "uses more than FRACTION of the cap (default: node budget only)")
     parser.add_argument("--no-progress", action="store_true",
                         help="hide the tqdm progress bars")
     parser.add_argument("--no-figures", action="store_true",
@@ -125,7 +128,8 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
         with watch.time("synthesis"):
             result = synthesize(problem, comps, mode=mode, steps=args.steps,
                                 max_nodes=max_nodes, budgets=budgets, progress=progress,
-                                checkpoint=checkpoint, resume=args.resume)
+                                checkpoint=checkpoint, resume=args.resume,
+                                memory_fraction=args.coarsen_memory)
     except Exception as exc:
         if not is_memory_error(exc):
             raise

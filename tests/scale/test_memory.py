@@ -62,3 +62,18 @@ def test_resuming_without_the_cap_gives_the_uninterrupted_result(capped, tmp_pat
     assert [r["states"] for r in a["trace"]] == [r["states"] for r in b["trace"]]
     done = load_game_checkpoint(out / "game.redax")
     assert done.fixed_point and len(done.trace) == a["game_steps"]
+
+
+def test_the_coarsening_budget_can_trigger_on_memory() -> None:
+    from controllers.problems import NodeBudget
+
+    problem = dubins_problem(5)
+    z = problem.target()
+    mgr = problem.mgr
+    used = mgr.memory_in_use()
+    assert used > 0
+    assert not NodeBudget(10**9, mgr, memory_fraction=0.5).exceeded(z)  # no cap: nodes only
+    mgr.set_max_memory(4 * used)
+    assert NodeBudget(10**9, mgr, memory_fraction=0.1).exceeded(z)
+    assert not NodeBudget(10**9, mgr, memory_fraction=0.9).exceeded(z)
+    assert NodeBudget(1, mgr).exceeded(z) and not NodeBudget(10**9, mgr).exceeded(z)
