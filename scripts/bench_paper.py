@@ -40,23 +40,29 @@ VARIANTS = [
 
 
 def decomposition_table(bits: int, samples: int, seed: int, repeat: int) -> list[dict]:
-    """Time each predecessor variant's reach game on the same abstraction."""
-    problem = dubins_problem(bits)
-    comps = abstract_problem(problem, DubinsSimulator(), RandomBoxes(samples, 0.04, seed),
-                             dubins_sound(), executor="serial", seed=seed)
-    target = problem.target()
+    """Time each predecessor variant's reach game on the same samples.
+
+    Every run gets a fresh manager (and so a cold CUDD cache): rerunning a game in the same
+    manager would mostly replay CUDD's computed table.
+    """
     rows = []
     for label, groups in VARIANTS:
-        t0 = time.perf_counter()
-        parts = [compose(*(comps[n] for n in g)) if len(g) > 1 else comps[g[0]]
-                 for g in groups]
-        compose_s = time.perf_counter() - t0 if any(len(g) > 1 for g in groups) else None
-        if len(parts) == 1:
-            pre = ControlPre(parts[0], problem.state_pairs, list(problem.controls))
-        else:
-            pre = DecompCPre(parts, problem.state_pairs, list(problem.controls))
-        times, cpu = [], []
+        times, cpu, compose_s = [], [], None
         for _ in range(repeat):
+            problem = dubins_problem(bits)
+            comps = abstract_problem(problem, DubinsSimulator(),
+                                     RandomBoxes(samples, 0.04, seed), dubins_sound(),
+                                     executor="serial", seed=seed)
+            target = problem.target()
+            t0 = time.perf_counter()
+            parts = [compose(*(comps[n] for n in g)) if len(g) > 1 else comps[g[0]]
+                     for g in groups]
+            if any(len(g) > 1 for g in groups):
+                compose_s = min(compose_s or 1e9, time.perf_counter() - t0)
+            if len(parts) == 1:
+                pre = ControlPre(parts[0], problem.state_pairs, list(problem.controls))
+            else:
+                pre = DecompCPre(parts, problem.state_pairs, list(problem.controls))
             t0, c0 = time.perf_counter(), time.process_time()
             result = ReachGame(pre, target).run(progress=False)
             times.append(time.perf_counter() - t0)
