@@ -7,7 +7,7 @@ import json
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
@@ -274,3 +274,20 @@ def exit_code(summary: dict[str, Any], require_success: float | None) -> int:
               file=sys.stderr)
         return 3
     return 0
+
+
+def run_main(main: Callable[[], int]) -> int:
+    """Run a program's `main`: a redax or environment error (a corrupt file, a point outside
+    a space, a bad flag value) is printed as one clear line with exit code 1, an interrupt
+    before any result exists gives 130; anything else is a bug and keeps its traceback."""
+    from envs import EnvInputError
+    from redax.errors import RedaxError
+
+    try:
+        return main()
+    except (RedaxError, EnvInputError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -21,6 +21,7 @@ from common import (  # noqa: E402
     add_common_flags,
     exit_code,
     print_summary,
+    run_main,
     summary_of,
     synthesize_then_rollout,
     write_summary,
@@ -114,4 +115,4 @@ def figures(out: str, problem, result, report) -> list[str]:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main(main))

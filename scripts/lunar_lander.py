@@ -24,6 +24,7 @@ from common import (  # noqa: E402
     add_common_flags,
     exit_code,
     print_summary,
+    run_main,
     summary_of,
     synthesize_then_rollout,
     write_summary,
@@ -115,4 +116,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main(main))

@@ -16,7 +16,7 @@ import gymnasium
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import closed_loop_summary  # noqa: E402
+from common import closed_loop_summary, run_main  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers the environments)
 from controllers import ControllerPolicy, HoldAction, validate  # noqa: E402
@@ -110,4 +110,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main(main))
