@@ -163,7 +163,18 @@ LANDER_TARGET = {"px": (-0.1, 0.1), "py": (0.05, 0.15), "theta": (-0.15, 0.15),
 LANDER_PRESETS: dict[str, dict[str, Any]] = {
     # (bits of the state in each interface), following the paper's table of heterogeneous grids
     "paper": {"px": 8, "py": 8, "v": 6, "theta": 5, "theta_pos": 3, "omega": 4},
-    "small": {"px": 5, "py": 5, "v": 4, "theta": 4, "theta_pos": 2, "omega": 3},
+    # Measured for LANDER_TARGET (shifted grids, lander_empirical(), 9 frames, 2 shared cores):
+    # 2-4 min abstraction, 3 s synthesis; the basin grows 4.98e6 -> 7.63e6 -> 8.27e6 -> 8.32e6
+    # states, then stalls (fixed point after 6 iterations); 100% of 200 closed-loop runs from it
+    # reach the target. It stalls because a cell maps to ~3.7 py, ~2.5 vy, ~4 theta cells (two
+    # shifted coarse grids lose the fine precision of coupled inputs), not by a bug. 5 py bits
+    # leave the target's py range one cell wide (nothing is won); (6, 6, 5, 5, 3, 4) bits win one
+    # ring of cells only; 7 px or vy bits or a 12-frame period cost more and stall as early;
+    # 5 omega bits miss successors (the side-engine torque depends on the hidden theta).
+    "small": {"px": 6, "py": 7, "v": 6, "theta": 5, "theta_pos": 3, "omega": 4},
+    # The former "small" grid (seconds): enough for a large descent box such as
+    # px (-.4, .4), py (.15, .6), vy (-.6, .4), not for LANDER_TARGET.
+    "tiny": {"px": 5, "py": 5, "v": 4, "theta": 4, "theta_pos": 2, "omega": 3},
 }
 
 

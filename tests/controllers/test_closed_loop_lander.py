@@ -1,4 +1,4 @@
-"""Closed loop on the pymunk lunar lander with a reduced-grid controller (the "small" preset,
+"""Closed loop on the pymunk lunar lander with a reduced-grid controller (the "tiny" preset,
 empirical abstraction, 9-frame zero-order hold): at least 95% of runs from the winning set reach
 the target; every failure comes with its reason and full frame-by-frame trajectory."""
 
@@ -21,7 +21,7 @@ TARGET = {"px": (-0.4, 0.4), "py": (0.15, 0.6), "vy": (-0.6, 0.4)}
 
 @pytest.fixture(scope="module")
 def lander():
-    problem = lander_problem(envs.paper_to_action, preset="small", target=TARGET)
+    problem = lander_problem(envs.paper_to_action, preset="tiny", target=TARGET)
     comps = abstract_problem(problem, envs.LanderSimulator(), ShiftedGrids(), lander_empirical(),
                              executor="serial")
     result = synthesize(problem, comps)
