@@ -47,7 +47,8 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", choices=sorted(LANDER_PRESETS), default="small",
-                   help="bits per variable: 'small' (minutes on 2 cores; used by the tests) or "
+                   help="bits per variable: 'small' (about a minute on 2 cores), 'tiny' (seconds; "
+                        "a coarse grid for large targets) or "
                         "'paper' (256x256x64x64x32x16, about 137 billion states) "
                         "(default: small)")
     p.add_argument("--period", type=int, default=9,
