@@ -103,12 +103,16 @@ class LanderSimulator:
         return state
 
     def _world_for(self, n: int) -> lp.LanderWorld:
-        """A space of ``n`` bodies, reused across calls (bodies are reset from the states)."""
-        world = self._worlds.get(n)
+        """A space of at least ``n`` bodies, reused across calls (bodies are reset from the
+        states). Sizes are rounded up to one of four per octave (at most 25% spare bodies), so a
+        few cached spaces serve every batch size: building a space costs far more than
+        stepping it."""
+        size = _world_size(n)
+        world = self._worlds.get(size)
         if world is None:
             if len(self._worlds) >= _CACHED_SPACES:
                 self._worlds.pop(next(iter(self._worlds)))
-            world = self._worlds[n] = lp.LanderWorld(n)
+            world = self._worlds[size] = lp.LanderWorld(size)
         return world
 
     def step(self, states: np.ndarray, controls: np.ndarray, steps: int = 1) -> np.ndarray:
@@ -121,15 +125,28 @@ class LanderSimulator:
         if n == 0:
             return x.copy()
         space = self._world_for(n)
-        world = lp.obs_to_world(x)
+        spare = space.n - n  # the spare bodies fly copies of the first state, unread
+        world = lp.obs_to_world(np.concatenate([x, np.repeat(x[:1], spare, axis=0)]))
+        u = np.concatenate([u, np.repeat(u[:1], spare, axis=0)])
         for _ in range(steps):
-            world = space.advance(world, u, self._dispersion(n))
-        return lp.world_to_obs(world)
+            disp = self._dispersion(n)
+            if disp is not None:
+                disp = np.concatenate([disp, np.zeros((spare, 2))])
+            world = space.advance(world, u, disp)
+        return lp.world_to_obs(world[:n])
 
     def _dispersion(self, n: int) -> np.ndarray | None:
         if self.engine_noise == 0.0:
             return None
         return self.engine_noise * self._rng.uniform(-1.0, 1.0, size=(n, 2)) / lp.SCALE
+
+
+def _world_size(n: int) -> int:
+    """`n` rounded up to a multiple of 2^(floor(log2 n) - 2): four sizes per octave."""
+    if n <= 8:
+        return n
+    step = 1 << (n.bit_length() - 3)
+    return -(-n // step) * step
 
 
 def _box(name: str, value: object) -> np.ndarray:

@@ -181,3 +181,18 @@ def test_lander_reuses_spaces_across_batch_sizes() -> None:
         assert np.array_equal(sim.step(x[:n], u[:n], steps=4), first[:n])
     assert sim.step(np.zeros((0, 6)), np.zeros((0, 2))).shape == (0, 6)
     assert DubinsSimulator().step(np.zeros((0, 3)), np.zeros((0, 2))).shape == (0, 3)
+
+
+def test_lander_batch_results_do_not_depend_on_the_batch_size():
+    """Batches share pymunk spaces rounded up in size (spare bodies fly unread copies): every
+    state's successor is bit-identical whatever batch it travels in."""
+    from envs import LanderSimulator
+
+    rng = np.random.default_rng(3)
+    sim = LanderSimulator()
+    x = rng.uniform(sim.state_bounds[:, 0], sim.state_bounds[:, 1], (37, 6))
+    u = rng.uniform(-1, 1, (37, 2))
+    whole = sim.step(x, u, 9)
+    for lo, hi in ((0, 1), (0, 9), (5, 22), (20, 37)):
+        part = LanderSimulator().step(x[lo:hi], u[lo:hi], 9)
+        assert np.array_equal(part, whole[lo:hi])
