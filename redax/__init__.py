@@ -37,6 +37,7 @@ from redax.ops import (
 )
 from redax.overapprox import Empirical, GrowthBound, SoundBox
 from redax.parallel import LocalPool, open_executor
+from redax.persist import load_controller, load_interface, save_controller, save_interface
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
@@ -56,19 +57,16 @@ from redax.synthesis import (
 __version__ = "0.1.0"
 
 __all__ = [
-    "BDDMemoryError", "CompositionError", "ControllerError", "DiscreteSet", "DynamicCover",
-    "EmbeddedGrid", "FixedCover", "Interface", "Manager", "NotASinkError", "NotRefinableError",
-    "OutOfDomainError", "PersistError", "PrecisionError", "RedaxError", "SignatureMismatchError",
-    "Space", "SpaceError", "SynthesisError", "UnknownVariableError", "coarsen", "compose", "ihide",
-    "nonblock", "ohide", "parallel", "refine", "refine_all", "refines", "rename", "series",
+    "BDDMemoryError", "Checkpoint", "CoarseningPre", "CompositionError", "ControlPre",
+    "ControllerError", "DecompCPre", "DiscreteSet", "DynamicCover", "EmbeddedGrid", "Empirical",
+    "Exhaustive", "FixedCover", "GameCheckpoint", "GameResult", "GrowthBound", "Interface",
+    "InterfaceSpec", "Interval", "IterationRecord", "LocalPool", "Manager", "MemorylessController",
+    "NotASinkError", "NotRefinableError", "OutOfDomainError", "PersistError", "PrecisionError",
+    "RandomBoxes", "ReachAvoidGame", "ReachGame", "RedaxError", "SafetyGame", "ShiftedGrids",
+    "SignatureMismatchError", "SoundBox", "Space", "SpaceError", "SynthesisError",
+    "UnknownVariableError", "abstract", "build_in_workers", "coarsen", "compose",
+    "downsample_with_progress", "greedy_quantization", "ihide", "load_controller",
+    "load_game_checkpoint", "load_interface", "nonblock", "ohide", "open_executor", "parallel",
+    "refine", "refine_all", "refines", "rename", "save_controller", "save_interface", "series",
     "shared_refinable",
-    "Empirical", "Exhaustive", "GrowthBound", "InterfaceSpec", "Interval", "RandomBoxes",
-    "ShiftedGrids", "SoundBox", "abstract",
 ]
-__all__ += [
-    "CoarseningPre", "ControlPre", "DecompCPre", "GameResult", "IterationRecord",
-    "MemorylessController", "ReachAvoidGame", "ReachGame", "SafetyGame",
-    "downsample_with_progress", "greedy_quantization",
-]
-__all__ += ["Checkpoint", "GameCheckpoint", "LocalPool", "build_in_workers",
-            "load_game_checkpoint", "open_executor"]
