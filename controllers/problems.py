@@ -29,7 +29,6 @@ from redax.examples import dubins_box, dubins_specs
 from redax.games import GameResult, ReachAvoidGame, ReachGame
 from redax.overapprox import Empirical, SoundBox
 from redax.predecessors import ControlPre, DecompCPre, Predecessor
-from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, Space
 
 NEXT = "_next"
@@ -59,7 +58,6 @@ class Problem:
     period: int = 1
     env_id: str = ""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
-    control_values: dict[str, Sequence[float]] = field(default_factory=dict)
 
     @property
     def state_pairs(self) -> list[tuple[str, str]]:
@@ -85,9 +83,6 @@ class Problem:
         full = Interface.sink(mgr, self.states, mgr.true, self.bits)
         return Interface.sink(mgr, self.states, full.valid() & ~bad, self.bits)
 
-    def observation_point(self, obs: np.ndarray) -> np.ndarray:
-        """The controller's state point of an observation (the layouts agree by construction)."""
-        return np.asarray(obs, dtype=float)[..., : len(self.states)]
 
 
 def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str]:
@@ -139,12 +134,16 @@ def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]]
         specs={"F_x": specs[0], "F_y": specs[1], "F_theta": specs[2]},
         target_box={"px": tuple(target[0]), "py": tuple(target[1])},
         avoid_boxes=avoid,
-        action_of=lambda c: np.array([c["v"], c["omega"]], dtype=np.float64),
+        action_of=dubins_action,
         env_id="redax/Dubins-v0",
         env_kwargs={"physical_actions": True, "target": [list(target[0]), list(target[1])],
                     "obstacles": [[list(a), list(b)] for a, b in obstacles]},
-        control_values={"v": tuple(v.points), "omega": tuple(w.points)},
     )
+
+
+def dubins_action(c: Mapping[str, float]) -> np.ndarray:
+    """Dubins controls `{v, omega}` -> the action of the env made with physical actions."""
+    return np.array([c["v"], c["omega"]], dtype=np.float64)
 
 
 def dubins_sound() -> SoundBox:
@@ -225,16 +224,23 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
             "omega": b["omega"]}
     tgt = dict(LANDER_TARGET if target is None else target)
 
-    def action_of(c: Mapping[str, float]) -> np.ndarray:
-        return np.asarray(to_action(u1_values[int(c["u1"])], float(c["u2"])), dtype=np.float64)
-
     return Problem(
         name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=bits,
-        specs=specs, target_box=tgt, action_of=action_of, period=period,
+        specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
         env_id="redax/LunarLander-v0",
         env_kwargs={"target": [list(tgt.get(n, LANDER_REGION[n])) for n in LANDER_REGION]},
-        control_values={"u1": LANDER_U1, "u2": LANDER_U2},
     )
+
+
+def lander_action(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray]
+                  ) -> Callable[[Mapping[str, float]], np.ndarray]:
+    """Lander controls `{u1: index into LANDER_U1, u2: power}` -> env action, via `to_action`
+    (`envs.paper_to_action`)."""
+
+    def action_of(c: Mapping[str, float]) -> np.ndarray:
+        return np.asarray(to_action(LANDER_U1[int(c["u1"])], float(c["u2"])), dtype=np.float64)
+
+    return action_of
 
 
 def lander_empirical(k: int = 4, relative: float = 0.05) -> Empirical:
@@ -244,7 +250,6 @@ def lander_empirical(k: int = 4, relative: float = 0.05) -> Empirical:
 
 
 # ------------------------------------------------------------------------------- pipeline
-SAMPLERS = {"exhaustive": Exhaustive, "shifted": ShiftedGrids, "random": RandomBoxes}
 
 
 def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: Any, *,

@@ -20,7 +20,7 @@ from common import closed_loop_summary, run_main  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers the environments)
 from controllers import ControllerPolicy, HoldAction, validate  # noqa: E402
-from controllers.problems import LANDER_U1  # noqa: E402
+from controllers.problems import dubins_action, lander_action  # noqa: E402
 from envs import paper_to_action  # noqa: E402
 from redax.errors import PersistError  # noqa: E402
 from redax.persist import load_controller  # noqa: E402
@@ -43,16 +43,14 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 def action_map(system: str):
     """Controller control values -> environment action, per system."""
     if system == "dubins":
-        return lambda c: np.array([c["v"], c["omega"]], dtype=np.float64)
+        return dubins_action
     if system == "lunar_lander":
-        return lambda c: np.asarray(paper_to_action(LANDER_U1[int(c["u1"])], float(c["u2"])),
-                                    dtype=np.float64)
+        return lander_action(paper_to_action)
     raise PersistError(f"the controller file names an unknown system {system!r}")
 
 
-def make_env(meta: dict, render: bool):
-    env = gymnasium.make(meta["env_id"], render_mode="rgb_array" if render else None,
-                         **meta.get("env_kwargs", {}))
+def make_env(meta: dict):
+    env = gymnasium.make(meta["env_id"], **meta.get("env_kwargs", {}))
     period = int(meta.get("period", 1))
     return HoldAction(env, period) if period > 1 else env
 
@@ -94,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         if key not in meta:
             raise PersistError(f"{args.controller!r} does not say its {key}; save it with "
                                "scripts/dubins.py or scripts/lunar_lander.py")
-    env = make_env(meta, render=False)
+    env = make_env(meta)
     policy = ControllerPolicy(controller, action_map=action_map(meta["system"]),
                               action_space=env.action_space)
     steps = int(meta.get("game_steps", 100)) + 1
