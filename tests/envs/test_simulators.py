@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 
 import numpy as np
@@ -196,3 +197,21 @@ def test_lander_batch_results_do_not_depend_on_the_batch_size():
     for lo, hi in ((0, 1), (0, 9), (5, 22), (20, 37)):
         part = LanderSimulator().step(x[lo:hi], u[lo:hi], 9)
         assert np.array_equal(part, whole[lo:hi])
+
+
+def _resident_bytes() -> int:
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_lander_world_reads_do_not_leak_memory() -> None:
+    # pymunk never frees a batch Buffer's C arrays: one new Buffer per read grew the process
+    # by 48 bytes per body per frame (here 2000 reads of 4096 bodies = 393 MB).
+    world = lp.LanderWorld(4096)
+    state = world.get_world()
+    before = _resident_bytes()
+    for _ in range(2000):
+        world.set_world(state)
+        state = world.get_world()
+    assert _resident_bytes() - before < 40 * 2**20
