@@ -84,9 +84,11 @@ class GameCheckpoint:
 def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
                          variables: Mapping[str, Any], z: Node, roots: Mapping[str, Node],
                          trace: list[dict[str, Any]], fixed_point: bool,
-                         controller: Any = None, stalled: bool = False) -> None:
+                         controller: Any = None, stalled: bool = False,
+                         predecessor: Mapping[str, Any] | None = None) -> None:
     """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
-    iteration changed nothing (the run stopped before checking for the fixed point)."""
+    iteration changed nothing (the run stopped before checking for the fixed point);
+    `predecessor`: the predecessor's `progress_state()` (e.g. a coarsening level)."""
     all_roots = {"z": z, **{f"state:{k}": v for k, v in roots.items()}}
     ctrl = None
     if controller is not None:
@@ -96,7 +98,8 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
                 "prec": controller.prec, "levels": len(controller.levels),
                 "kind": controller.kind, "sound": bool(controller.sound)}
     payload = {"game": kind, "state_roots": list(roots), "trace": trace,
-               "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl}
+               "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl,
+               "predecessor": dict(predecessor or {})}
     write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
 
 

@@ -7,14 +7,16 @@ under-approximation) and optionally coarser dynamics (an abstraction of F, whose
 subset of the exact one). Both only shrink the predecessor, so every winning set stays sound.
 
 A heuristic is any callable `heuristic(z: Interface, ctx: CoarsenContext) -> Coarsening`; it may
-also define `on_stall() -> bool` (switch to finer levels when a game stalls; True if it did).
+also define `on_stall() -> bool` (switch to finer levels when a game stalls; True if it did) and,
+if it has such progress, `progress_state() -> dict` / `restore_progress(dict)` so that game
+checkpoints keep it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from redax.bdd import Node, split_bit
 from redax.errors import PrecisionError, SynthesisError
@@ -89,6 +91,17 @@ class CoarseningPre(Predecessor):
     def on_fixed_point(self) -> bool:
         stall = getattr(self.heuristic, "on_stall", None)
         return bool(stall()) if stall is not None else False
+
+    def progress_state(self) -> dict[str, Any]:
+        get = getattr(self.heuristic, "progress_state", None)
+        return dict(get()) if get is not None else {}
+
+    def restore_progress(self, state: Mapping[str, Any]) -> None:
+        put = getattr(self.heuristic, "restore_progress", None)
+        if put is not None:
+            put(state)
+        elif state:
+            super().restore_progress(state)
 
     def coarsened(self, bits: Mapping[str, int]) -> CoarseningPre:
         return CoarseningPre(self.inner.coarsened(bits), self.heuristic, self.max_nodes,
@@ -179,6 +192,19 @@ class DownsampleWithProgress:
             return False
         self.level += 1
         return True
+
+    def progress_state(self) -> dict[str, Any]:
+        return {"level": self.level, "levels": len(self.levels)}
+
+    def restore_progress(self, state: Mapping[str, Any]) -> None:
+        """Continue at the saved level (refused when the saved run had other levels)."""
+        if not state:
+            return
+        level, count = state.get("level"), state.get("levels")
+        if count != len(self.levels) or not isinstance(level, int) or not 0 <= level <= count:
+            raise SynthesisError(f"the checkpoint's downsampling progress {dict(state)} does not "
+                                 f"fit these {len(self.levels)} levels")
+        self.level = level
 
 
 def downsample_with_progress(levels: Sequence[Mapping[str, int]],

@@ -127,7 +127,8 @@ class _Game:
         if resume is not None:
             z, state, trace, fixed, stalled = self._resume(resume)
             # interrupted between an iteration that stalled and the fixed-point check
-            fixed = fixed or (stalled and not cpre.on_fixed_point())
+            if stalled:
+                stalled, fixed = False, fixed or not cpre.on_fixed_point()
         saved_at, saved_time = len(trace), time.monotonic()
         t_start = time.perf_counter()
         bar = _bar(progress, steps, self.kind)
@@ -148,9 +149,11 @@ class _Game:
                     bar.set_postfix(states=rec.states, nodes=rec.nodes)
                 if callback is not None:
                     callback(rec)
-                if stalled and not cpre.on_fixed_point():
-                    fixed = True
-                    break
+                if stalled:  # handled now: finer levels, or the fixed point
+                    stalled = False
+                    if not cpre.on_fixed_point():
+                        fixed = True
+                        break
                 if ck is not None and ck.due(len(trace) - saved_at, saved_time):
                     self._save(ck.path, z, state, trace, fixed, stalled)
                     saved_at, saved_time = len(trace), time.monotonic()
@@ -196,7 +199,7 @@ class _Game:
         variables = {**self.states, **self.cpre.control_spaces}
         save_game_checkpoint(path, self.mgr, self.kind, variables, z, self._state_roots(state),
                              [dataclasses.asdict(r) for r in trace], fixed, controller or None,
-                             stalled=stalled)
+                             stalled=stalled, predecessor=self.cpre.progress_state())
 
     def _resume(self, resume: Any) -> tuple[Node, Any, list[IterationRecord], bool, bool]:
         from redax.checkpoint import GameCheckpoint, load_game_checkpoint
@@ -211,6 +214,7 @@ class _Game:
             raise SynthesisError(f"the checkpoint's winning set reads {sorted(extra)}, which "
                                  f"are not state bits of this game")
         trace = [IterationRecord(**r) for r in ck.trace]
+        self.cpre.restore_progress(ck.payload.get("predecessor", {}))
         return (ck.z, self._state_from(ck.roots, len(trace)), trace, ck.fixed_point,
                 bool(ck.payload.get("stalled", False)))
 

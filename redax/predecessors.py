@@ -19,6 +19,7 @@ share an output.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 from redax.bdd import Manager, Node, bit_name
 from redax.errors import (
@@ -64,6 +65,17 @@ class Predecessor:
     def on_fixed_point(self) -> bool:
         """Called when a game stalls; a predecessor with finer levels switches and says True."""
         return False
+
+    def progress_state(self) -> dict[str, Any]:
+        """What a game checkpoint keeps of this predecessor's own progress (JSON values, e.g.
+        a coarsening level); `{}` when it has none."""
+        return {}
+
+    def restore_progress(self, state: Mapping[str, Any]) -> None:
+        """Take back a `progress_state()` saved in a checkpoint."""
+        if state:
+            raise SynthesisError(f"the checkpoint was written by a predecessor with progress "
+                                 f"{dict(state)}; this {type(self).__name__} keeps none")
 
     def coarsened(self, bits: Mapping[str, int]) -> Predecessor:
         """The same predecessor over dynamics coarsened to `bits` per state (x and x+)."""

@@ -5,7 +5,16 @@ from __future__ import annotations
 
 import pytest
 
-from redax import ControlPre, DecompCPre, ReachGame, SafetyGame, SynthesisError, compose
+from redax import (
+    CoarseningPre,
+    ControlPre,
+    DecompCPre,
+    ReachGame,
+    SafetyGame,
+    SynthesisError,
+    compose,
+    downsample_with_progress,
+)
 from redax.checkpoint import Checkpoint, load_game_checkpoint
 from redax.errors import PersistError
 from tests.synthesis.drift import CONTROL, STATES, box, drift
@@ -85,3 +94,31 @@ def test_resumed_safety_game_and_wrong_kind(tmp_path) -> None:
     path.write_text(path.read_text()[:-40])
     with pytest.raises(PersistError):
         SafetyGame(pre, safe).run(progress=False, resume=path)
+
+
+def _downsampled(pre):
+    return CoarseningPre(pre, downsample_with_progress([{"px": 3, "py": 3}, {"px": 4, "py": 5}]))
+
+
+def test_resumed_downsampling_game_continues_at_its_level(tmp_path) -> None:
+    # The heuristic's level is part of the game's progress: a run resumed with a fresh
+    # heuristic must start at the saved level (and not go finer twice after a stall).
+    mgr, comps = drift(6)
+    target = box(mgr, 0.45, 0.55, 6)
+    pre = DecompCPre(comps, STATES, CONTROL)
+    heuristic_pre = _downsampled(pre)
+    full = ReachGame(heuristic_pre, target).run(progress=False)
+    exact = ReachGame(pre, target).run(progress=False)
+    assert full.fixed_point and full.winning == exact.winning
+    assert heuristic_pre.heuristic.exact and full.steps > exact.steps  # went through levels
+    for stop in range(1, full.steps):
+        path = tmp_path / f"d{stop}.redax"
+        ReachGame(_downsampled(pre), target).run(progress=False, callback=_stop_at(stop),
+                                                 checkpoint=path)
+        assert load_game_checkpoint(path, mgr).payload["predecessor"]["levels"] == 2
+        _same(ReachGame(_downsampled(pre), target).run(progress=False, resume=path), full)
+    with pytest.raises(SynthesisError, match="keeps none"):
+        ReachGame(pre, target).run(progress=False, resume=path)
+    other = CoarseningPre(pre, downsample_with_progress([{"px": 3, "py": 3}]))
+    with pytest.raises(SynthesisError, match="does not fit"):
+        ReachGame(other, target).run(progress=False, resume=path)
