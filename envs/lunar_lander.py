@@ -18,6 +18,7 @@ spins ``omega`` negative, the signs of the paper's identified model.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -95,12 +96,24 @@ class LanderSimulator:
         self.state_bounds = REGION.copy()
         self.control_bounds = CONTROL_BOUNDS.copy()
         self._rng = np.random.default_rng(seed)
-        self._worlds: dict[int, lp.LanderWorld] = {}
+        self._local = threading.local()
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        state["_worlds"] = {}  # pymunk spaces are a cache, rebuilt on demand
+        del state["_local"]  # pymunk spaces are a cache, rebuilt on demand
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._local = threading.local()
+
+    @property
+    def _worlds(self) -> dict[int, lp.LanderWorld]:
+        """This thread's cached spaces: threads sharing a simulator never step one space."""
+        worlds = getattr(self._local, "worlds", None)
+        if worlds is None:
+            worlds = self._local.worlds = {}
+        return worlds
 
     def _world_for(self, n: int) -> lp.LanderWorld:
         """A space of at least ``n`` bodies, reused across calls (bodies are reset from the

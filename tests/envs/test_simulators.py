@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import pickle
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pymunk
@@ -215,3 +216,17 @@ def test_lander_world_reads_do_not_leak_memory() -> None:
         world.set_world(state)
         state = world.get_world()
     assert _resident_bytes() - before < 40 * 2**20
+
+
+def test_lander_simulator_shared_by_threads_steps_each_batch_alone() -> None:
+    # A thread pool hands every task the same simulator: each thread gets its own spaces.
+    sim = LanderSimulator()
+    rng = np.random.default_rng(3)
+    lo, hi = sim.state_bounds[:, 0], sim.state_bounds[:, 1]
+    batches = [rng.uniform(lo, hi, size=(2048, 6)) for _ in range(8)]
+    u = np.array([0.5, -0.6])
+    alone = [LanderSimulator().step(x, u, 5) for x in batches]
+    with ThreadPoolExecutor(4) as pool:
+        shared = list(pool.map(lambda x: sim.step(x, u, 5), batches))
+    for a, b in zip(alone, shared, strict=True):
+        np.testing.assert_array_equal(a, b)
