@@ -277,7 +277,9 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
            checkpoint: Any = None) -> Samples:
     """Draw the samples of `spec` and over-approximate their successors (no BDD work).
 
-    Chunks of `chunk_size` samples go to the executor; chunk c draws its random numbers from
+    Chunks of about `chunk_size` simulated boxes (whole samples, each simulated once per
+    combination of the hidden controls it covers) go to the executor, so a spec with hidden
+    controls is not split into a few large, unbalanced tasks; chunk c draws its random numbers from
     `SeedSequence([seed, c])`, so the result does not depend on the executor. `checkpoint` (a
     path, `redax.checkpoint.Checkpoint` or `SamplingCheckpoint`) keeps finished chunks on disk:
     a rerun with the same file only samples the chunks it lacks, and gives the same samples.
@@ -294,7 +296,7 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     u, ncombo = _control_rows(spec, plan, axes, in_lo)
     lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
     cols = [i for _, i in plan["outs"]]
-    rows = chunk_size * ncombo
+    rows = max(1, chunk_size // ncombo) * ncombo
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
               int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
              for c, s in enumerate(range(0, len(lo), rows))]

@@ -158,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--executors", nargs="+", default=["process", "dask"],
                    choices=["process", "dask", "ray"], help="(default: process dask)")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="(default: 1 2)")
-    p.add_argument("--chunk-size", type=int, default=512, help="samples per task (default: 512)")
+    p.add_argument("--chunk-size", type=int, default=512,
+                   help="simulated boxes per task (default: 512)")
     p.add_argument("--repeat", type=int, default=2, help="runs per row, minimum kept (default: 2)")
     p.add_argument("--tasks", type=int, default=200, help="tiny tasks for the overhead table")
     p.add_argument("--out", default=None, help="also write the tables to this JSON file")
@@ -169,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     result["overhead"] = overhead(args.executors, args.tasks)
     table(result["overhead"], "per-task overhead (2 workers)")
     result["lander"] = lander(args.executors, args.workers, args.chunk_size, args.repeat)
-    table(result["lander"], f"lunar lander --preset small, chunks of {args.chunk_size} samples")
+    table(result["lander"], f"lunar lander --preset small, chunks of {args.chunk_size} boxes")
     result["build"] = builds(args.chunk_size)
     table(result["build"], "building the lander interfaces from the same samples")
     result["capacity_after"] = capacity()

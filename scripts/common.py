@@ -76,9 +76,9 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
     parser.add_argument("--workers", type=int, default=None,
                         help="local workers of process / thread / dask / ray (default: cores)")
     parser.add_argument("--chunk-size", type=int, default=512,
-                        help="samples per sampling task (each task's random numbers are seeded "
-                             "by its index, so a result depends on this, never on the executor) "
-                             "(default: 512)")
+                        help="simulated boxes per sampling task (each task's random numbers "
+                             "are seeded by its index, so a result depends on this, never on "
+                             "the executor) (default: 512)")
     parser.add_argument("--checkpoint", default=None, metavar="FILE",
                         help="save the game (winning set, controller so far, trace) to FILE and "
                              "the finished sampling tasks to FILE.samples.npz (default: none)")

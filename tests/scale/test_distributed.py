@@ -21,7 +21,7 @@ from redax.samplers import RandomBoxes
 from .helpers import Counting, KillsItsWorkerOnce
 
 EMP = {"k": 4, "relative": 0.1}
-CHUNK = 400  # 3000 random boxes: 8 tasks
+CHUNK = 1200  # boxes per task: 3000 samples, each simulated for 3 hidden ω values: 8 tasks
 
 
 def _args(overapprox=None):
