@@ -1,17 +1,18 @@
 """Benchmark: sampling on 1 and 2 local workers, per-task overhead, and where the BDDs are built.
 
     python scripts/bench_scale.py [--executors process dask ray] [--workers 1 2]
-                                  [--chunk-size 512] [--repeat 2] [--tasks 200] [--out f.json]
+                                  [--chunk-size 512] [--repeat 3] [--tasks 200] [--out f.json]
 
 Tables:
 - overhead: `--tasks` tiny tasks (a 100-float array back) per executor with 2 workers; the
   wall time per task is what a task costs beyond its own work;
 - lander: the six interfaces of the lunar lander `--preset small` (shifted grids, empirical
   over-approximator, pymunk, 9-frame period) sampled then built, on each executor with each
-  number of workers: cold (a new simulator, so each worker first builds its pymunk worlds, one
-  per batch size) and warm (minimum over `--repeat` more runs with the same simulator, whose
-  worlds the workers keep); cluster start-up excluded and reported apart; `speedup_*` is
-  against the first worker count of the same executor; all interfaces must be equal;
+  number of workers: cold (a new simulator, so each worker first builds its pymunk worlds) and
+  warm (a second run with the same simulator, whose worlds the workers keep), medians over
+  `--repeat` rounds that interleave the worker counts (every run is listed too); cluster
+  start-up excluded and reported apart; `speedup_*` is against the first worker count of the
+  same executor; all interfaces must be equal;
 - build: the BDDs of the same samples built in the parent (`build`) or by 2 workers in their own
   managers and merged by shared refinement (`redax.distbuild`);
 - capacity (before and after): the speed-up 2 processes of pure Python get right now.
@@ -102,28 +103,34 @@ def lander_run(ex, chunk: int, sim, emp) -> tuple[dict, float, float]:
 
 
 def lander(kinds: list[str], workers: list[int], chunk: int, repeat: int) -> list[dict]:
-    """Per executor and worker count: a cold run (a new simulator: every worker builds its
-    pymunk worlds) and `repeat` warm runs (the same simulator objects: the workers keep their
-    worlds), the warm minimum kept."""
+    """Per executor and worker count, `repeat` rounds (worker counts interleaved, so a change
+    in the machine's load hits all alike) of a cold run (a new executor and simulator: every
+    worker builds its pymunk worlds) then a warm one (the same objects: the workers keep their
+    worlds); the median of each is kept."""
     rows, reference = [], None
     for kind in kinds:
-        base = None
+        runs: dict[int, list[tuple[float, float, float, float]]] = {n: [] for n in workers}
+        for _ in range(repeat):
+            for n in workers:
+                t0 = time.perf_counter()
+                with executor_of(kind, n) as ex:
+                    start = time.perf_counter() - t0
+                    sim, emp = LanderSimulator(), lander_empirical()
+                    counts, cold, build_s = lander_run(ex, chunk, sim, emp)
+                    warm = lander_run(ex, chunk, sim, emp)[1]
+                reference = reference or counts
+                if counts != reference:
+                    raise SystemExit(f"{kind} x{n} gave other interfaces than the first run")
+                runs[n].append((start, cold, warm, build_s))
+        med = {n: np.median(np.array(r), axis=0) for n, r in runs.items()}
+        base = med[workers[0]]
         for n in workers:
-            t0 = time.perf_counter()
-            with executor_of(kind, n) as ex:
-                start = time.perf_counter() - t0
-                l0 = load()
-                sim, emp = LanderSimulator(), lander_empirical()
-                counts, cold, build_s = lander_run(ex, chunk, sim, emp)
-                warm = min(lander_run(ex, chunk, sim, emp)[1] for _ in range(repeat))
-            reference = reference or counts
-            if counts != reference:
-                raise SystemExit(f"{kind} x{n} gave other interfaces than the first executor")
-            base = base or (cold, warm)
+            start, cold, warm, build_s = med[n]
             rows.append({"executor": kind, "workers": n, "startup_s": start,
                          "cold_sample_s": cold, "warm_sample_s": warm, "build_s": build_s,
-                         "speedup_cold": base[0] / cold, "speedup_warm": base[1] / warm,
-                         "load": [l0, load()]})
+                         "speedup_cold": base[1] / cold, "speedup_warm": base[2] / warm,
+                         "cold_runs": [round(r[1], 1) for r in runs[n]],
+                         "warm_runs": [round(r[2], 1) for r in runs[n]], "load": load()})
     return rows
 
 
@@ -160,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="(default: 1 2)")
     p.add_argument("--chunk-size", type=int, default=512,
                    help="simulated boxes per task (default: 512)")
-    p.add_argument("--repeat", type=int, default=2, help="runs per row, minimum kept (default: 2)")
+    p.add_argument("--repeat", type=int, default=3, help="rounds per row, median kept (default: 3)")
     p.add_argument("--tasks", type=int, default=200, help="tiny tasks for the overhead table")
     p.add_argument("--out", default=None, help="also write the tables to this JSON file")
     args = p.parse_args(argv)
