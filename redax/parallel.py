@@ -208,9 +208,21 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
         distributed = _require("distributed", "dask")
         cluster = None
         if scheduler is None:
-            cluster = distributed.LocalCluster(n_workers=workers or os.cpu_count() or 1,
-                                               threads_per_worker=1, processes=True,
-                                               dashboard_address=":0")
+            import dask
+
+            # Dask's nannies set MALLOC_TRIM_THRESHOLD_, which turns off glibc's adaptive mmap
+            # threshold: every multi-megabyte numpy array of a sampling task is then mapped
+            # and unmapped afresh (the lander sampled 1.4x slower than in a process pool).
+            # They also write their variables into this process's environment, where later
+            # process pools would inherit them: it is put back once the workers run.
+            environ = dict(os.environ)
+            with dask.config.set(
+                    {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                cluster = distributed.LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                                   threads_per_worker=1, processes=True,
+                                                   dashboard_address=":0")
+            os.environ.clear()
+            os.environ.update(environ)
         client = distributed.Client(scheduler if cluster is None else cluster)
         ex = DaskExecutor(client, cluster)
         try:

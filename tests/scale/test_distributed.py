@@ -5,6 +5,7 @@ checkpointed sampling resumes with only the missing tasks."""
 from __future__ import annotations
 
 import importlib.util
+import os
 
 import numpy as np
 import pytest
@@ -54,6 +55,18 @@ def test_dask_local_cluster_sampling_equals_serial(serial, dask_cluster) -> None
     mgr = Manager()
     a, b = build(mgr, serial, check=False), build(mgr, on_dask, check=False)
     assert a.pred == b.pred and a.count_nb() > 0 and a.meta["sound"] is False
+
+
+def _malloc_setting(shared: object, k: int) -> str | None:
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_dask_local_workers_keep_adaptive_malloc_and_our_environment() -> None:
+    pytest.importorskip("distributed", reason="the dask extra is not installed")
+    before = dict(os.environ)
+    with open_executor("dask", workers=1) as ex:
+        assert os.environ == before  # the nanny's variables are not left in the caller
+        assert run_tasks(_malloc_setting, [(0,)], None, ex) == [None]
 
 
 def test_a_dead_dask_worker_has_its_batch_rerun(serial, dask_cluster, tmp_path) -> None:
