@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
+import shlex
 import subprocess
 import sys
 
@@ -32,3 +34,21 @@ def test_python_example_runs_and_every_run_succeeds():
                          env={**os.environ, "MPLBACKEND": "Agg"})
     assert out.stdout.startswith("100/100 succeeded (100.0%)")
     assert "all_met_spec=True" in out.stdout
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(f"readme_{name}",
+                                                  os.path.join(ROOT, "scripts", f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_script_command_of_the_readme_parses():
+    blocks = re.findall(r"```bash\n(.*?)```", _readme(), re.S)[1:]
+    commands = [shlex.split(ln, comments=True) for b in blocks for ln in b.splitlines()
+                if ln.startswith("python scripts/")]
+    assert len(commands) >= 5
+    for argv in commands:
+        name = os.path.splitext(os.path.basename(argv[1]))[0]
+        _script(name).parse(argv[2:])  # argparse exits on an unknown or malformed flag
