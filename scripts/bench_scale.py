@@ -2,6 +2,7 @@
 
     python scripts/bench_scale.py [--executors process dask ray] [--workers 1 2]
                                   [--chunk-size 512] [--repeat 3] [--tasks 200] [--out f.json]
+                                  [--figure f.png]
 
 Tables:
 - overhead: `--tasks` tiny tasks (a 100-float array back) per executor with 2 workers; the
@@ -150,6 +151,36 @@ def builds(chunk: int) -> list[dict]:
             {"build": "2 workers, 4 parts, tree of refine", "seconds": t2 - t1}]
 
 
+def figure(rows: list[dict], path: str) -> None:
+    """Sampling seconds of each executor and worker count: every run as a dot, the median as a
+    bar, cold and warm side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    labels = [f"{r['executor']}\n{r['workers']} worker{'s' * (r['workers'] > 1)}" for r in rows]
+    for j, (key, color) in enumerate([("cold", "tab:blue"), ("warm", "tab:orange")]):
+        xs = np.arange(len(rows)) + (j - 0.5) * 0.38
+        ax.bar(xs, [r[f"{key}_sample_s"] for r in rows], 0.36, color=color, alpha=0.6,
+               label=f"{key} (median)")
+        for x, r in zip(xs, rows, strict=True):
+            ax.plot([x] * len(r[f"{key}_runs"]), r[f"{key}_runs"], "k.", ms=4)
+    for x, r in enumerate(rows):
+        if r["workers"] > 1:
+            top = max(r["cold_runs"] + r["warm_runs"])
+            ax.annotate(f"{r['speedup_cold']:.2f}x / {r['speedup_warm']:.2f}x", (x, top),
+                        xytext=(0, 6), textcoords="offset points", ha="center")
+    ax.set_xticks(range(len(rows)), labels)
+    ax.set_ylabel("sampling seconds, lunar lander --preset small")
+    ax.set_title("2 workers against 1 (speed-up cold / warm)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def table(rows: list[dict], title: str) -> None:
     print(f"\n{title}")
     keys = list(rows[0])
@@ -170,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeat", type=int, default=3, help="rounds per row, median kept (default: 3)")
     p.add_argument("--tasks", type=int, default=200, help="tiny tasks for the overhead table")
     p.add_argument("--out", default=None, help="also write the tables to this JSON file")
+    p.add_argument("--figure", default=None, metavar="PNG",
+                   help="also draw the lander rows (every run and the medians) to this PNG")
     args = p.parse_args(argv)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()}")
     result = {"cores": os.cpu_count(), "capacity": capacity()}
@@ -178,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     table(result["overhead"], "per-task overhead (2 workers)")
     result["lander"] = lander(args.executors, args.workers, args.chunk_size, args.repeat)
     table(result["lander"], f"lunar lander --preset small, chunks of {args.chunk_size} boxes")
+    if args.figure:
+        figure(result["lander"], args.figure)
     result["build"] = builds(args.chunk_size)
     table(result["build"], "building the lander interfaces from the same samples")
     result["capacity_after"] = capacity()
