@@ -30,6 +30,8 @@ pymunk integrates the motion and, in the environment, resolves ground contact.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pymunk
 import pymunk.batch as pb
@@ -154,6 +156,21 @@ def _leg_segments() -> list[list[tuple[float, float]]]:
             for sgn in (-1.0, 1.0)]
 
 
+_READS = threading.local()
+
+
+def _read_buffer() -> pb.Buffer:
+    """This thread's one output buffer for body reads, emptied. pymunk never frees the C arrays
+    of a `pymunk.batch.Buffer`: a new buffer per read leaked 48 bytes per body per frame
+    (gigabytes over an abstraction), and one per world leaked its size whenever a cached world
+    was replaced. This one only grows, to the largest world read."""
+    out = getattr(_READS, "buffer", None)
+    if out is None:
+        out = _READS.buffer = pb.Buffer()
+    out.clear()
+    return out
+
+
 class LanderWorld:
     """``n`` landers in one pymunk space, stepped one frame at a time.
 
@@ -175,10 +192,7 @@ class LanderWorld:
         if ground:
             self._add_ground()
         # The batch API walks every body of the space (the static ground body too, once it has
-        # shapes) in native order: locate our bodies' records once, by id. pymunk never frees
-        # the C arrays of a `pymunk.batch.Buffer`, so reads reuse one (a new buffer per read
-        # leaked 48 bytes per body per frame: gigabytes over an abstraction).
-        self._out = pb.Buffer()
+        # shapes) in native order: locate our bodies' records once, by id.
         ids, records = self._read_all()
         row_of = {int(body_id): row for row, body_id in enumerate(ids)}
         self._rows = np.array([row_of[body.id] for body in self.bodies], dtype=np.intp)
@@ -187,16 +201,12 @@ class LanderWorld:
         self._buffer.set_float_buf(self._records)
 
     def _read_all(self) -> tuple[np.ndarray, np.ndarray]:
-        out = self._read_buffer()
+        out = _read_buffer()
         pb.get_space_bodies(self.space, _FIELDS | pb.BodyFields.BODY_ID, out)
         ids = np.frombuffer(out.int_buf(), dtype=np.uintp).copy()
         records = np.frombuffer(out.float_buf(), dtype=np.float64).reshape(ids.shape[0], -1)
         return ids, records.copy()
 
-    def _read_buffer(self) -> pb.Buffer:
-        """The world's one output buffer, emptied (its arrays stay allocated at n records)."""
-        self._out.clear()
-        return self._out
 
     def _add_ground(self) -> None:
         self.space.collision_slop = 0.002
@@ -223,7 +233,7 @@ class LanderWorld:
 
     def get_world(self) -> np.ndarray:
         """Read all bodies as ``(n, 6)`` world rows ``(x, y, a, xdot, ydot, adot)``."""
-        out = self._read_buffer()
+        out = _read_buffer()
         pb.get_space_bodies(self.space, _FIELDS, out)
         rec = np.frombuffer(out.float_buf(), dtype=np.float64).reshape(-1, _LAYOUT.float_stride)
         return rec[np.ix_(self._rows, _COLUMNS)]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 from concurrent.futures import ThreadPoolExecutor
@@ -216,6 +217,19 @@ def test_lander_world_reads_do_not_leak_memory() -> None:
         world.set_world(state)
         state = world.get_world()
     assert _resident_bytes() - before < 40 * 2**20
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_replaced_lander_worlds_do_not_leak_memory() -> None:
+    # A simulator replaces cached worlds as batch sizes change; a read buffer per world
+    # leaked 56 bytes per body with each world (here 30 worlds of 8000 bodies = 13 MB).
+    lp.LanderWorld(8000).get_world()
+    gc.collect()
+    before = _resident_bytes()
+    for _ in range(30):
+        lp.LanderWorld(8000).get_world()
+    gc.collect()  # a pymunk space and its bodies form cycles
+    assert _resident_bytes() - before < 6 * 2**20
 
 
 def test_lander_simulator_shared_by_threads_steps_each_batch_alone() -> None:
