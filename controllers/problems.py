@@ -84,7 +84,6 @@ class Problem:
         return Interface.sink(mgr, self.states, full.valid() & ~bad, self.bits)
 
 
-
 def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str]:
     """Declare the bits of all variables of `specs`, most shared first.
 

@@ -207,7 +207,6 @@ class LanderWorld:
         records = np.frombuffer(out.float_buf(), dtype=np.float64).reshape(ids.shape[0], -1)
         return ids, records.copy()
 
-
     def _add_ground(self) -> None:
         self.space.collision_slop = 0.002
         self.space.iterations = 30

@@ -221,7 +221,8 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
                 cluster = distributed.LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                                    threads_per_worker=1, processes=True,
                                                    dashboard_address=":0")
-            os.environ.clear()
+            for added in set(os.environ) - set(environ):
+                del os.environ[added]
             os.environ.update(environ)
         client = distributed.Client(scheduler if cluster is None else cluster)
         ex = DaskExecutor(client, cluster)

@@ -68,18 +68,11 @@ def load() -> float:
     return round(os.getloadavg()[0], 2)
 
 
-def executor_of(kind: str, workers: int):
-    """A context manager yielding the executor and, on entry, its start-up seconds."""
-    if kind == "process":
-        return open_executor("process", workers=workers)
-    return open_executor(kind, workers=workers)
-
-
 def overhead(kinds: list[str], tasks: int) -> list[dict]:
     rows = []
     for kind in ["serial", *kinds]:
         t0 = time.perf_counter()
-        with executor_of(kind, 2) as ex:
+        with open_executor(kind, workers=2) as ex:
             start = time.perf_counter() - t0
             l0, t1 = load(), time.perf_counter()
             out = run_tasks(_tiny, [(k,) for k in range(tasks)], None, ex)
@@ -114,7 +107,7 @@ def lander(kinds: list[str], workers: list[int], chunk: int, repeat: int) -> lis
         for _ in range(repeat):
             for n in workers:
                 t0 = time.perf_counter()
-                with executor_of(kind, n) as ex:
+                with open_executor(kind, workers=n) as ex:
                     start = time.perf_counter() - t0
                     sim, emp = LanderSimulator(), lander_empirical()
                     counts, cold, build_s = lander_run(ex, chunk, sim, emp)
