@@ -1,8 +1,14 @@
 """Reach, safety and reach-avoid games over a controlled predecessor (paper, section 2).
 
-    Reach:       Z_0 = false,  Z_{k+1} = cpre(Z_k) | T
-    Safety:      Z_0 = S,      Z_{k+1} = cpre(Z_k) & S
-    Reach-avoid: Z_0 = false,  Z_{k+1} = (cpre(Z_k) & S) | T
+    Reach:       Z_0 = false,  Z_{k+1} = Z_k | cpre(Z_k) | T
+    Safety:      Z_0 = S,      Z_{k+1} = Z_k & cpre(Z_k) & S
+    Reach-avoid: Z_0 = false,  Z_{k+1} = Z_k | (cpre(Z_k) & S) | T
+
+With an exact predecessor (monotone in Z) keeping `Z_k` changes nothing: the plain iterates grow
+(shrink, for safety) anyway. With one that under-approximates (`CoarseningPre` coarsens `Z_k`
+first) the plain recurrence is not monotone and can cycle; keeping `Z_k` makes every game
+monotone, so it stops at a fixed point of a finite lattice, and each iterate stays sound:
+`cpre(coarsen(Z)) ⊆ cpre(Z)`. The winning set returned is exactly the set the controller wins.
 
 `run` iterates to the fixed point or a step cap. Every reach (and reach-avoid) iterate is sound,
 so an interrupted run (KeyboardInterrupt, e.g. from the callback; a time budget; CUDD's memory cap)
@@ -89,7 +95,8 @@ class _Game:
     def _init(self) -> Node:
         raise NotImplementedError
 
-    def _update(self, pre: Node) -> Node:
+    def _update(self, z: Node, pre: Node) -> Node:
+        """The next iterate from the current one `z` and the predecessor `pre` of `z`."""
         raise NotImplementedError
 
     # ------------------------------------------------------------------ the loop
@@ -136,7 +143,7 @@ class _Game:
             while not fixed and (steps is None or len(trace) < steps):
                 t0 = time.perf_counter()
                 pairs = cpre.pairs_node(z)
-                znew = self._update(mgr.exist(ubits, pairs))
+                znew = self._update(z, mgr.exist(ubits, pairs))
                 new_state = self._advance(state, z, znew, pairs)
                 rec = IterationRecord(len(trace) + 1, mgr.count(znew & self._valid, self._nbits),
                                       mgr.dag_size(znew), time.perf_counter() - t0,
@@ -234,6 +241,13 @@ class _Game:
 class _ReachLike(_Game):
     """Reach and reach-avoid: basins grow; a state first won at step k+1 keeps pairs(Z_k)."""
 
+    def __init__(self, cpre: Predecessor, **sets: Interface) -> None:
+        super().__init__(cpre, **sets)
+        if (self.sets["target"].pred & self._valid) == self.mgr.false:
+            raise SynthesisError(f"the target set is empty: it holds no valid cell at the "
+                                 f"game's precision {self.prec} (a target box narrower than "
+                                 "one cell holds none: widen it or add bits)")
+
     def _start(self, z: Node) -> tuple[Node, list[Node], Node | None]:
         return self.mgr.false, [], None  # allowed pairs, cumulative basins, last pairs
 
@@ -268,7 +282,7 @@ class _ReachLike(_Game):
 
 
 class ReachGame(_ReachLike):
-    """Reach `target`: `Z_0 = false`, `Z_{k+1} = cpre(Z_k) | T`."""
+    """Reach `target`: `Z_0 = false`, `Z_{k+1} = Z_k | cpre(Z_k) | T`."""
 
     kind = "reach"
 
@@ -278,12 +292,12 @@ class ReachGame(_ReachLike):
     def _init(self) -> Node:
         return self.mgr.false
 
-    def _update(self, pre: Node) -> Node:
-        return pre | self.sets["target"].pred
+    def _update(self, z: Node, pre: Node) -> Node:
+        return z | pre | self.sets["target"].pred
 
 
 class ReachAvoidGame(_ReachLike):
-    """Reach `target` while staying in `safe`: `Z_{k+1} = (cpre(Z_k) & S) | T` (T ⊆ S)."""
+    """Reach `target` while staying in `safe`: `Z_{k+1} = Z_k | (cpre(Z_k) & S) | T` (T ⊆ S)."""
 
     kind = "reach-avoid"
 
@@ -295,12 +309,12 @@ class ReachAvoidGame(_ReachLike):
     def _init(self) -> Node:
         return self.mgr.false
 
-    def _update(self, pre: Node) -> Node:
-        return (pre & self.sets["safe"].pred) | self.sets["target"].pred
+    def _update(self, z: Node, pre: Node) -> Node:
+        return z | (pre & self.sets["safe"].pred) | self.sets["target"].pred
 
 
 class SafetyGame(_Game):
-    """Stay in `safe`: `Z_0 = S`, `Z_{k+1} = cpre(Z_k) & S`; inputs keep the state in Z."""
+    """Stay in `safe`: `Z_0 = S`, `Z_{k+1} = Z_k & cpre(Z_k) & S`; inputs keep the state in Z."""
 
     kind = "safety"
 
@@ -310,8 +324,8 @@ class SafetyGame(_Game):
     def _init(self) -> Node:
         return self.sets["safe"].pred
 
-    def _update(self, pre: Node) -> Node:
-        return pre & self.sets["safe"].pred
+    def _update(self, z: Node, pre: Node) -> Node:
+        return z & pre & self.sets["safe"].pred
 
     def _start(self, z: Node) -> Node | None:
         return None  # the pairs of the last iteration

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import random
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,6 +115,13 @@ def random_system(seed: int, p_block: float = 0.2, max_succ: int = 3) -> System:
     return sys
 
 
+def random_subset(rng: random.Random, cells, p: float) -> set:
+    """Each cell with probability p; one cell when none was drawn (games refuse empty
+    targets)."""
+    cells = list(cells)
+    return {c for c in cells if rng.random() < p} or {rng.choice(cells)}
+
+
 # ------------------------------------------------------------------------------ brute force
 def _pairs(sys: System, win: set[State]) -> set[tuple[State, State]]:
     return {(s, u) for (s, u), nxt in sys.succ.items() if nxt and nxt <= win}
@@ -127,16 +135,19 @@ class Solution:
     basins: list[set[State]]
 
 
-def solve_reach(sys: System, target: set[State], safe: set[State] | None = None) -> Solution:
-    """Least fixed point of W -> (pre(W) & S) | T with the controller rules of the BDD game."""
+def solve_reach(sys: System, target: set[State], safe: set[State] | None = None,
+                shrink: Callable[[set[State]], set[State]] | None = None) -> Solution:
+    """Least fixed point of W -> W | (pre(shrink(W)) & S) | T with the controller rules of the
+    BDD game (`shrink` models a coarsening predecessor; the identity by default)."""
+    shrink = shrink or set
     win: set[State] = set()
     level: dict[State, int] = {}
     allowed: dict[State, set[State]] = {}
     basins: list[set[State]] = []
     while True:
-        pairs = _pairs(sys, win)
+        pairs = _pairs(sys, shrink(win))
         pre = {s for s, _ in pairs}
-        new = ((pre & safe) if safe is not None else pre) | target
+        new = win | ((pre & safe) if safe is not None else pre) | target
         for s in new - win:
             level[s] = len(basins)
             allowed[s] = {u for (s2, u) in pairs if s2 == s}
@@ -150,16 +161,40 @@ def solve_reach(sys: System, target: set[State], safe: set[State] | None = None)
     return Solution(win, level, allowed, basins)
 
 
-def solve_safety(sys: System, safe: set[State]) -> Solution:
-    """Greatest fixed point of W -> pre(W) & S; allowed inputs keep the state in W."""
+def solve_safety(sys: System, safe: set[State],
+                 shrink: Callable[[set[State]], set[State]] | None = None) -> Solution:
+    """Greatest fixed point of W -> W & pre(shrink(W)) & S; allowed inputs keep the state in
+    shrink(W) (`shrink`: as for `solve_reach`)."""
+    shrink = shrink or set
     win = set(safe)
     basins = [set(win)]
     while True:
-        pairs = _pairs(sys, win)
-        new = {s for s, _ in pairs} & safe
+        pairs = _pairs(sys, shrink(win))
+        new = win & {s for s, _ in pairs} & safe
         basins.append(new)
         if new == win:
             break
         win = new
     allowed = {s: {u for (s2, u) in pairs if s2 == s} for s in win}
     return Solution(win, dict.fromkeys(win, 0), allowed, basins)
+
+
+def coarsen_cover(sys: System, var: str, bits: int) -> Callable[[set[State]], set[State]]:
+    """The explicit `A lsb. W` of cover variable `var` down to `bits` bits: a state stays when
+    every state sharing its other coordinates and the first `bits` bits of its `var` code is in
+    W (codes through the space's own code, Gray on periodic covers)."""
+    names = list(sys.states)
+    axis = names.index(var)
+    space, full = sys.states[var], sys.bits[var]
+    cells = np.arange(space.ncells(full))
+    lo, _ = space.cell_bounds(cells, full)
+    parent = (space.codes(lo, full, var).reshape(-1) >> (full - bits)).tolist()
+
+    def shrink(win: set[State]) -> set[State]:
+        def group(s: State) -> list[State]:
+            return [s[:axis] + (c,) + s[axis + 1:] for c in cells.tolist()
+                    if parent[c] == parent[s[axis]]]
+
+        return {s for s in win if all(t in win for t in group(s))}
+
+    return shrink

@@ -24,7 +24,7 @@ from redax import (
     refine_all,
 )
 
-from .explicit import random_system
+from .explicit import random_subset, random_system
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
@@ -33,8 +33,8 @@ def _game(sys, kind: str, seed: int):
     rng = random.Random(seed)
     cells = sys.state_cells
     pre = ControlPre(sys.interface(), list(sys.nexts.items()), ["u"])
-    safe = {c for c in cells if rng.random() < 0.75}
-    target = {c for c in sorted(safe) if rng.random() < 0.25}
+    safe = random_subset(rng, cells, 0.75)
+    target = random_subset(rng, sorted(safe), 0.25)
     if kind == "reach":
         return ReachGame(pre, sys.sink(target)), target
     if kind == "reach-avoid":

@@ -10,13 +10,9 @@ from hypothesis import strategies as st
 
 from redax import ControlPre, ReachAvoidGame, ReachGame, SafetyGame
 
-from .explicit import random_system, solve_reach, solve_safety
+from .explicit import random_subset, random_system, solve_reach, solve_safety
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
-
-
-def _subset(rng: random.Random, cells, p: float) -> set:
-    return {c for c in cells if rng.random() < p}
 
 
 def _check_controller(sys, res, sol) -> None:
@@ -39,7 +35,7 @@ def _pre(sys):
 def test_reach_game_matches_brute_force(seed: int, p_block: float) -> None:
     sys = random_system(seed, p_block)
     rng = random.Random(seed + 1)
-    target = _subset(rng, sys.state_cells, 0.2)
+    target = random_subset(rng, sys.state_cells, 0.2)
     sol = solve_reach(sys, target)
     res = ReachGame(_pre(sys), sys.sink(target)).run(progress=False)
     assert res.fixed_point and not res.interrupted and res.sound
@@ -59,7 +55,7 @@ def test_reach_game_matches_brute_force(seed: int, p_block: float) -> None:
 def test_safety_game_matches_brute_force(seed: int, p_block: float) -> None:
     sys = random_system(seed, p_block)
     rng = random.Random(seed + 2)
-    safe = _subset(rng, sys.state_cells, 0.8)
+    safe = random_subset(rng, sys.state_cells, 0.8)
     sol = solve_safety(sys, safe)
     game = SafetyGame(_pre(sys), sys.sink(safe))
     seen = []
@@ -78,8 +74,8 @@ def test_safety_game_matches_brute_force(seed: int, p_block: float) -> None:
 def test_reach_avoid_game_matches_brute_force(seed: int, p_block: float) -> None:
     sys = random_system(seed, p_block)
     rng = random.Random(seed + 3)
-    safe = _subset(rng, sys.state_cells, 0.7)
-    target = _subset(rng, sorted(safe), 0.3)
+    safe = random_subset(rng, sys.state_cells, 0.7)
+    target = random_subset(rng, sorted(safe), 0.3)
     sol = solve_reach(sys, target, safe)
     res = ReachAvoidGame(_pre(sys), sys.sink(target), sys.sink(safe)).run(progress=False)
     assert res.fixed_point
