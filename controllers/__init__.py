@@ -5,7 +5,6 @@
 - `HoldAction`: one controller step = `period` environment steps (zero-order hold).
 - `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs and their report.
 - `plot_validation`: trajectories over the winning set.
-- `controllers.problems`: the paper's Dubins and lander problems, abstraction and synthesis.
 
 Imports redax, numpy and gymnasium (never the environments).
 """

@@ -38,6 +38,8 @@ from redax.ops import (
 from redax.overapprox import Empirical, GrowthBound, SoundBox
 from redax.parallel import LocalPool, open_executor
 from redax.persist import load_controller, load_interface, save_controller, save_interface
+from redax.pipeline import NodeBudget, abstract_problem, node_schedule, predecessor, synthesize
+from redax.problem import Problem, declare_by_sharing
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
@@ -61,12 +63,13 @@ __all__ = [
     "ControllerError", "DecompCPre", "DiscreteSet", "DynamicCover", "EmbeddedGrid", "Empirical",
     "Exhaustive", "FixedCover", "GameCheckpoint", "GameResult", "GrowthBound", "Interface",
     "InterfaceSpec", "Interval", "IterationRecord", "LocalPool", "Manager", "MemorylessController",
-    "NotASinkError", "NotRefinableError", "OutOfDomainError", "PersistError", "PrecisionError",
-    "RandomBoxes", "ReachAvoidGame", "ReachGame", "RedaxError", "SafetyGame", "ShiftedGrids",
-    "SignatureMismatchError", "SoundBox", "Space", "SpaceError", "SynthesisError",
-    "UnknownVariableError", "abstract", "build_in_workers", "coarsen", "compose",
-    "downsample_with_progress", "greedy_quantization", "ihide", "load_controller",
-    "load_game_checkpoint", "load_interface", "nonblock", "ohide", "open_executor", "parallel",
-    "refine", "refine_all", "refines", "rename", "save_controller", "save_interface", "series",
-    "shared_refinable",
+    "NodeBudget", "NotASinkError", "NotRefinableError", "OutOfDomainError", "PersistError",
+    "PrecisionError", "Problem", "RandomBoxes", "ReachAvoidGame", "ReachGame", "RedaxError",
+    "SafetyGame", "ShiftedGrids", "SignatureMismatchError", "SoundBox", "Space", "SpaceError",
+    "SynthesisError", "UnknownVariableError", "abstract", "abstract_problem", "build_in_workers",
+    "coarsen", "compose", "declare_by_sharing", "downsample_with_progress", "greedy_quantization",
+    "ihide", "load_controller", "load_game_checkpoint", "load_interface", "node_schedule",
+    "nonblock", "ohide", "open_executor", "parallel", "predecessor", "refine", "refine_all",
+    "refines", "rename", "save_controller", "save_interface", "series", "shared_refinable",
+    "synthesize",
 ]

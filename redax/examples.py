@@ -6,17 +6,23 @@ periodic, controls v in {0.25, 0.5}, omega in {-1.5, 0, 1.5}, L = 1.4:
     px+ = px + v cos(theta),   py+ = py + v sin(theta),   theta+ = theta + (v / L) sin(omega).
 
 `DubinsModel` is these dynamics behind the simulator protocol, `dubins_box` their sound interval
-enclosure, and `dubins_specs` the paper's decomposed interfaces F_x, F_y, F_theta. Any system
+enclosure, `dubins_specs` the paper's decomposed interfaces F_x, F_y, F_theta, and
+`dubins_problem` the reach(-avoid) problem over them. Any system
 with the same state and control names (e.g. the Dubins simulator of the environments) can stand
 in for `DubinsModel`: a `SoundBox` reads only its names and bounds.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 
 from redax.abstraction import InterfaceSpec
+from redax.bdd import Manager
 from redax.interval import Interval, cos, sin, stack
+from redax.overapprox import SoundBox
+from redax.problem import Problem, declare_by_sharing
 from redax.spaces import DynamicCover, EmbeddedGrid
 
 DUBINS_LENGTH = 1.4
@@ -73,3 +79,41 @@ def dubins_specs(bits: int = 7) -> list[InterfaceSpec]:
         InterfaceSpec(inputs={"theta": (ang, bits), "v": v, "omega": w},
                       outputs={"theta_next": (ang, bits)}),
     ]
+
+
+def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]] = (),
+                   target: Sequence[Sequence[float]] = ((-0.4, 0.4), (-0.4, 0.4)),
+                   mgr: Manager | None = None) -> Problem:
+    """The paper's Dubins vehicle: reach `target` (px, py box, any theta), avoiding the
+    `obstacles` ((px, py) boxes), with `bits` bits per state; the environment is made with
+    `physical_actions=True`, so an action is the control (v, omega) itself."""
+    mgr = Manager() if mgr is None else mgr
+    specs = dubins_specs(bits)
+    declare_by_sharing(mgr, specs)
+    pos = DynamicCover(-2.0, 2.0)
+    ang = DynamicCover(-np.pi, np.pi, periodic=True)
+    v, w = specs[0].inputs["v"], specs[2].inputs["omega"]
+    avoid = [{"px": tuple(ob[0]), "py": tuple(ob[1])} for ob in obstacles]
+    return Problem(
+        name="dubins", mgr=mgr,
+        states={"px": pos, "py": pos, "theta": ang},
+        controls={"v": v, "omega": w},
+        bits={"px": bits, "py": bits, "theta": bits},
+        specs={"F_x": specs[0], "F_y": specs[1], "F_theta": specs[2]},
+        target_box={"px": tuple(target[0]), "py": tuple(target[1])},
+        avoid_boxes=avoid,
+        action_of=dubins_action,
+        env_id="redax/Dubins-v0",
+        env_kwargs={"physical_actions": True, "target": [list(target[0]), list(target[1])],
+                    "obstacles": [[list(a), list(b)] for a, b in obstacles]},
+    )
+
+
+def dubins_action(c: Mapping[str, float]) -> np.ndarray:
+    """Dubins controls `{v, omega}` -> the action of the env made with physical actions."""
+    return np.array([c["v"], c["omega"]], dtype=np.float64)
+
+
+def dubins_sound() -> SoundBox:
+    """The sound interval over-approximation of one Dubins step."""
+    return SoundBox(dubins_box)

@@ -18,15 +18,11 @@ import os
 import sys
 import time
 
-from controllers.problems import (
-    abstract_problem,
-    dubins_problem,
-    dubins_sound,
-    synthesize,
-)
 from envs import DubinsSimulator
 from redax import compose
+from redax.examples import dubins_problem, dubins_sound
 from redax.games import ReachGame
+from redax.pipeline import abstract_problem, synthesize
 from redax.predecessors import ControlPre, DecompCPre
 from redax.samplers import Exhaustive, RandomBoxes
 

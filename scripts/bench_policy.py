@@ -18,7 +18,8 @@ from pathlib import Path
 
 import envs
 from controllers import ControllerPolicy, sample_winning
-from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
+from redax.examples import dubins_problem, dubins_sound
+from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
 
 

@@ -16,11 +16,12 @@ import gymnasium
 import numpy as np
 
 from controllers import ControllerPolicy, HoldAction, validate
-from controllers.problems import Problem, abstract_problem, synthesize
 from redax.bdd import is_memory_error
 from redax.checkpoint import Checkpoint
 from redax.parallel import KINDS, open_executor
 from redax.persist import save_controller
+from redax.pipeline import abstract_problem, synthesize
+from redax.problem import Problem
 
 EXIT_MEMORY = 4
 """Exit code of a run stopped by the CUDD memory cap (--max-memory)."""

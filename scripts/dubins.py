@@ -28,11 +28,8 @@ from common import (  # noqa: E402
 )
 
 import envs  # noqa: E402,F401  (registers redax/Dubins-v0)
-from controllers.problems import (  # noqa: E402
-    dubins_problem,
-    dubins_sound,
-)
 from envs import DubinsSimulator  # noqa: E402
+from redax.examples import dubins_problem, dubins_sound  # noqa: E402
 from redax.overapprox import Empirical  # noqa: E402
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids  # noqa: E402
 

@@ -32,13 +32,9 @@ from common import (  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
 from controllers import plot_validation  # noqa: E402
-from controllers.problems import (  # noqa: E402
-    LANDER_PRESETS,
-    lander_empirical,
-    lander_problem,
-    node_schedule,
-)
 from envs import LanderSimulator, paper_to_action  # noqa: E402
+from redax.lander import LANDER_PRESETS, lander_empirical, lander_problem  # noqa: E402
+from redax.pipeline import node_schedule  # noqa: E402
 from redax.plot import plot_slices, plot_trace  # noqa: E402
 from redax.samplers import Exhaustive, ShiftedGrids  # noqa: E402
 

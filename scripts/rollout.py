@@ -20,9 +20,10 @@ from common import closed_loop_summary, run_main  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers the environments)
 from controllers import ControllerPolicy, HoldAction, validate  # noqa: E402
-from controllers.problems import dubins_action, lander_action  # noqa: E402
 from envs import paper_to_action  # noqa: E402
 from redax.errors import PersistError  # noqa: E402
+from redax.examples import dubins_action  # noqa: E402
+from redax.lander import lander_action  # noqa: E402
 from redax.persist import load_controller  # noqa: E402
 
 

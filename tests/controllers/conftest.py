@@ -13,7 +13,8 @@ import pytest
 
 import envs
 from controllers import ControllerPolicy
-from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
+from redax.examples import dubins_problem, dubins_sound
+from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
 
 

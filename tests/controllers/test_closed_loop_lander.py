@@ -10,8 +10,9 @@ import pytest
 
 import envs
 from controllers import ControllerPolicy, HoldAction, sample_winning, validate
-from controllers.problems import abstract_problem, lander_empirical, lander_problem, synthesize
 from redax import ControllerError
+from redax.lander import lander_empirical, lander_problem
+from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import ShiftedGrids
 
 # A descent box above the pad: high enough that no foot touches the ground in it (the

@@ -11,8 +11,9 @@ from gymnasium.utils.env_checker import check_env
 
 import envs
 from controllers import ControllerPolicy, ControllerShield, sample_winning
-from controllers.problems import abstract_problem, dubins_problem, dubins_sound, predecessor
 from redax import ControllerError, SafetyGame
+from redax.examples import dubins_problem, dubins_sound
+from redax.pipeline import abstract_problem, predecessor
 from redax.samplers import Exhaustive
 
 OBSTACLE = ((0.4, 1.0), (-0.8, 0.6))

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from controllers import ControllerPolicy
-from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
 from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
+from redax.examples import dubins_problem, dubins_sound
 from redax.persist import load_controller, load_interface, save_controller, save_interface
+from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -11,8 +11,8 @@ import sys
 
 import pytest
 
-from controllers.problems import dubins_problem
 from redax.checkpoint import load_game_checkpoint
+from redax.examples import dubins_problem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAP = 18_000_000  # bytes: CUDD holds ~17.7 MB after the 6-bit abstraction, ~20 MB at step 5
@@ -65,7 +65,7 @@ def test_resuming_without_the_cap_gives_the_uninterrupted_result(capped, tmp_pat
 
 
 def test_the_coarsening_budget_can_trigger_on_memory() -> None:
-    from controllers.problems import NodeBudget
+    from redax.pipeline import NodeBudget
 
     problem = dubins_problem(5)
     z = problem.target()

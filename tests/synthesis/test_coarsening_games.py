@@ -98,8 +98,9 @@ def test_coarsening_safety_game_matches_the_coarsened_brute_force(seed: int,
 
 @pytest.fixture(scope="module")
 def dubins6():
-    from controllers.problems import abstract_problem, dubins_problem, dubins_sound, synthesize
     from envs import DubinsSimulator
+    from redax.examples import dubins_problem, dubins_sound
+    from redax.pipeline import abstract_problem, synthesize
     from redax.samplers import Exhaustive
 
     pb = dubins_problem(6)

@@ -1,0 +1,101 @@
+"""A synthesis problem: states, controls, decomposed dynamics specs and the objective's boxes.
+
+A `Problem` holds what turns a simulator into a controller: the state and control variables, one
+interface spec per component of the decomposed dynamics, the target (and avoided) boxes, the
+period of one controller step in simulator steps, and how the controller meets its environment
+(the map from control values to actions, the environment's id and options: plain data, no
+Gymnasium). `declare_by_sharing` fixes the variable order before any BDD is built.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from redax.abstraction import InterfaceSpec
+from redax.bdd import Manager
+from redax.interface import Interface
+from redax.spaces import Space
+
+NEXT = "_next"
+"""Suffix of a state's next-state copy: `x` -> `x_next`."""
+
+
+@dataclass
+class Problem:
+    """A reach (or reach-avoid) problem over decomposed dynamics.
+
+    `states` / `controls`: variable -> space, in the environment's observation / the
+    controller's control order; `bits`: the precision of each state in the controller's grid;
+    `specs`: one interface spec per component; `target_box` / `avoid_boxes`: boxes over states
+    (missing states are free); `period`: simulator (environment) steps per controller step;
+    `action_of`: controller control values `{u: value}` -> environment action; `env_id`,
+    `env_kwargs`: how to make the environment the controller is for.
+    """
+
+    name: str
+    mgr: Manager
+    states: dict[str, Space]
+    controls: dict[str, Space]
+    bits: dict[str, int]
+    specs: dict[str, InterfaceSpec]
+    target_box: dict[str, tuple[float, float]]
+    action_of: Callable[[Mapping[str, float]], np.ndarray]
+    avoid_boxes: list[dict[str, tuple[float, float]]] = field(default_factory=list)
+    period: int = 1
+    env_id: str = ""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def state_pairs(self) -> list[tuple[str, str]]:
+        return [(x, x + NEXT) for x in self.states]
+
+    @property
+    def states_total(self) -> int:
+        """Number of cells of the controller's state grid."""
+        return int(np.prod([s.ncells(self.bits[x]) for x, s in self.states.items()]))
+
+    def target(self) -> Interface:
+        """The cells inside the target box (an under-approximation: reaching one is success)."""
+        return Interface.box_sink(self.mgr, self.states, self.target_box, self.bits, inner=True)
+
+    def safe(self) -> Interface | None:
+        """The cells meeting no avoid box (None when there is nothing to avoid)."""
+        if not self.avoid_boxes:
+            return None
+        mgr = self.mgr
+        bad = mgr.false
+        for box in self.avoid_boxes:
+            bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True)
+        full = Interface.sink(mgr, self.states, mgr.true, self.bits)
+        return Interface.sink(mgr, self.states, full.valid() & ~bad, self.bits)
+
+
+def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str]:
+    """Declare the bits of all variables of `specs`, most shared first.
+
+    A variable read by many components (the Dubins heading, the lander's side engine) couples
+    them: putting it at the top of the order keeps the intermediate sinks of the decomposed
+    predecessor small (13x faster on the Dubins reach game than heading-last). Each state is
+    interleaved with its next-state copy, most significant bit first. Returns the order of names.
+    """
+    reads: dict[str, int] = {}
+    spaces: dict[str, tuple[Space, int]] = {}
+    for spec in specs:
+        for a in (*spec.axes("inputs"), *spec.axes("outputs")):
+            spaces[a.name] = (a.space, max(a.bits, spaces.get(a.name, (a.space, 0))[1]))
+        for a in spec.axes("inputs"):
+            reads[a.name] = reads.get(a.name, 0) + 1
+        for h in spec.hidden_controls:
+            reads[h] = reads.get(h, 0) + 1
+    names = sorted((n for n in spaces if not n.endswith(NEXT)), key=lambda n: -reads.get(n, 0))
+    for n in names:
+        group = [n] + ([n + NEXT] if n + NEXT in spaces else [])
+        for g in group:
+            mgr.register(g, spaces[g][0])
+        if all(mgr.declared_bits(g) == 0 for g in group):
+            mgr.declare(*group, bits=max(spaces[g][1] for g in group))
+    return names
