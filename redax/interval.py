@@ -127,6 +127,14 @@ def cos(x: Interval | ArrayLike) -> Interval:
     return _periodic_extrema(Interval.of(x), np.cos, 0.0, np.pi)
 
 
+def square(x: Interval | ArrayLike) -> Interval:
+    """Enclosure of `x**2`: `[min(lo^2, hi^2), max(lo^2, hi^2)]`, or from 0 when `0 in x`."""
+    x = Interval.of(x)
+    a, b = x.lo * x.lo, x.hi * x.hi
+    lo = np.where((x.lo <= 0) & (x.hi >= 0), 0.0, _down(np.minimum(a, b)))
+    return Interval(np.maximum(lo, 0.0), _up(np.maximum(a, b)))
+
+
 def monotone(f: Callable[[np.ndarray], np.ndarray], x: Interval | ArrayLike,
              increasing: bool = True, ulps: int = 4) -> Interval:
     """Enclosure of a monotone function: `[f(lo), f(hi)]` (swapped when decreasing), widened
