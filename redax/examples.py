@@ -104,6 +104,7 @@ def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]]
         avoid_boxes=avoid,
         action_of=dubins_action,
         env_id="redax/Dubins-v0",
+        idle={"v": DUBINS_V[0], "omega": 0.0},
         env_kwargs={"physical_actions": True, "target": [list(target[0]), list(target[1])],
                     "obstacles": [[list(a), list(b)] for a, b in obstacles]},
     )

@@ -17,6 +17,7 @@ import numpy as np
 
 from redax.abstraction import InterfaceSpec
 from redax.bdd import Manager
+from redax.errors import SynthesisError
 from redax.interface import Interface
 from redax.spaces import Space
 
@@ -33,7 +34,9 @@ class Problem:
     `specs`: one interface spec per component; `target_box` / `avoid_boxes`: boxes over states
     (missing states are free); `period`: simulator (environment) steps per controller step;
     `action_of`: controller control values `{u: value}` -> environment action; `env_id`,
-    `env_kwargs`: how to make the environment the controller is for.
+    `env_kwargs`: how to make the environment the controller is for; `idle`: the controls a
+    policy falls back to outside the winning set (empty: none); `safe_box`: a box whose cells
+    (inner) are the only safe ones besides the target (None: every cell).
     """
 
     name: str
@@ -48,6 +51,8 @@ class Problem:
     period: int = 1
     env_id: str = ""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    idle: dict[str, float] = field(default_factory=dict)
+    safe_box: dict[str, tuple[float, float]] | None = None
 
     @property
     def state_pairs(self) -> list[tuple[str, str]]:
@@ -63,18 +68,28 @@ class Problem:
         return Interface.box_sink(self.mgr, self.states, self.target_box, self.bits, inner=True)
 
     def safe(self) -> Interface | None:
-        """The cells meeting no avoid box (None when there is nothing to avoid)."""
-        if not self.avoid_boxes:
+        """The safe set of a reach-avoid game, None when nothing is avoided: the cells inside
+        `safe_box` (all, without one) that meet no avoid box (closed), and the target's cells,
+        since the game ends there. A target meeting an avoid box is refused."""
+        if not self.avoid_boxes and self.safe_box is None:
             return None
         mgr = self.mgr
         bad = mgr.false
         for box in self.avoid_boxes:
             bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True)
+        target = self.target()
+        if (target.pred & bad) != mgr.false:
+            raise SynthesisError(f"the target box {self.target_box} meets an avoided box of "
+                                 f"{self.avoid_boxes}")
+        inside = mgr.true if self.safe_box is None else Interface.box_pred(
+            mgr, self.states, self.safe_box, self.bits, inner=True)
         full = Interface.sink(mgr, self.states, mgr.true, self.bits)
-        return Interface.sink(mgr, self.states, full.valid() & ~bad, self.bits)
+        return Interface.sink(mgr, self.states, (full.valid() & inside & ~bad) | target.pred,
+                              self.bits)
 
 
-def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str]:
+def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
+                       order: Sequence[str] | None = None) -> list[str]:
     """Declare the bits of all variables of `specs`, most shared first.
 
     A variable read by many components (the Dubins heading, the lander's side engine) couples
@@ -92,6 +107,8 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str
         for h in spec.hidden_controls:
             reads[h] = reads.get(h, 0) + 1
     names = sorted((n for n in spaces if not n.endswith(NEXT)), key=lambda n: -reads.get(n, 0))
+    if order is not None:
+        names = list(order) + [n for n in names if n not in order]
     for n in names:
         group = [n] + ([n + NEXT] if n + NEXT in spaces else [])
         for g in group:
