@@ -3,19 +3,27 @@
 - `ControllerPolicy`: observation -> action, single or batched, with SB3's `predict`.
 - `ControllerShield`: a `gymnasium.Wrapper` that replaces disallowed actions by allowed ones.
 - `HoldAction`: one controller step = `period` environment steps (zero-order hold).
-- `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs and their report.
-- `plot_validation`: trajectories over the winning set.
+- `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs from the winning
+  set and their report; `validate_from_reset`: runs from the environment's own `reset()`.
+- `plot_validation`: trajectories over the winning set; `plot_landings`: lander flights over the
+  ground and the pad.
 
 Imports redax, numpy and gymnasium (never the environments).
 """
 
 from controllers.hold import HoldAction
-from controllers.plots import plot_validation
+from controllers.plots import plot_landings, plot_validation
 from controllers.policy import ControllerPolicy
 from controllers.shield import ControllerShield
-from controllers.validate import Failure, ValidationReport, sample_winning, validate
+from controllers.validate import (
+    Failure,
+    ValidationReport,
+    sample_winning,
+    validate,
+    validate_from_reset,
+)
 
 __all__ = [
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
-    "plot_validation", "sample_winning", "validate",
+    "plot_landings", "plot_validation", "sample_winning", "validate", "validate_from_reset",
 ]

@@ -39,3 +39,36 @@ def plot_validation(report: ValidationReport, controller: MemorylessController,
 
         plt.close(ax.figure)
     return ax
+
+
+def plot_landings(report: ValidationReport, pad: tuple[float, float] = (-0.2, 0.2),
+                  ground: float = 0.0, path: str | None = None, ax: Any = None,
+                  title: str | None = None) -> Any:
+    """Lunar-lander flights `(px, py)` (the first two state columns) with the ground at
+    `py = ground` and the pad drawn; landed runs black, the others red, starts orange; the
+    legend counts each termination reason. Save a PNG to `path` when given."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 5))
+    failed = {f.episode for f in report.failures}
+    ok = [t for i, t in enumerate(report.trajectories) if i not in failed]
+    plot_trajectories(ok, 0, 1, ax=ax, failures=[f.trajectory for f in report.failures])
+    lo = min([ground - 0.1] + [float(t[:, 1].min()) for t in report.trajectories])
+    ax.axhspan(lo, ground, color="0.6", alpha=0.5, label="ground")
+    ax.plot(pad, (ground, ground), color="gold", lw=5, label="pad")
+    counts: dict[str, int] = {}
+    for r in report.reasons:
+        counts[str(r)] = counts.get(str(r), 0) + 1
+    ax.plot([], [], color="black", label="landed / succeeded")
+    ax.plot([], [], color="tab:red", label="failed")
+    ax.set_xlabel("px (normalized)")
+    ax.set_ylabel("py (normalized; 0 = feet on the ground)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or "flights from env.reset()", fontsize=10)
+    ax.text(0.01, 0.01, f"{report.successes}/{report.episodes} succeeded: {counts}",
+            transform=ax.transAxes, fontsize=8, va="bottom")
+    if path:
+        ax.figure.savefig(path, dpi=120)
+        plt.close(ax.figure)
+    return ax

@@ -131,7 +131,8 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
              episodes: int = 100, max_steps: int | None = None, seed: int | None = 0,
              winning: MemorylessController | None = None,
              to_env_state: Callable[[np.ndarray], np.ndarray] | None = None,
-             from_target: bool = False, progress: bool = False) -> ValidationReport:
+             from_target: bool = False, progress: bool = False,
+             reached: Callable[[dict[str, Any]], bool] | None = None) -> ValidationReport:
     """Run `policy` in closed loop on `env` (a Gymnasium environment) and report.
 
     initial_states: `(episodes, n_states)` controller state points; by default `episodes`
@@ -142,6 +143,9 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     to_env_state: controller state point -> the `options["state"]` the environment takes
         (default: the point itself).
     progress: show a tqdm bar over the episodes.
+    reached: `reached(info)` tells from an environment step's info that the controller's target
+        was reached (default: the policy saw a target cell, level 0); from then on the policy's
+        fallback is allowed (a lander whose target is a touchdown still has to come to rest).
     A policy that raises a redax error (e.g. the state left the winning set) ends the run as a
     failure with reason "policy: <error>"; a fallback decision (`policy.last_info["fallback"]`)
     is recorded the same way but the run goes on.
@@ -164,42 +168,104 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
                                     disable=not progress, leave=False)):
         state = start if to_env_state is None else np.asarray(to_env_state(start))
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
-        traj, acts = [np.array(obs, dtype=float)], []
-        reason: str | None = None
-        success = False
-        steps = 0
-        while steps < cap:
-            try:
-                action = policy(obs)
-            except RedaxError as exc:
-                reason = f"policy: {exc}"
-                break
-            info_p = getattr(policy, "last_info", None) or {}
-            if info_p.get("fallback") is True and reason is None:
-                reason = f"policy: fallback ({info_p.get('reason')})"
-            obs, _, terminated, truncated, info = env.step(action)
-            steps += 1
-            acts.append(np.array(action, dtype=float))
-            frames = info.get("frame_observations")
-            traj.extend(np.asarray(frames, dtype=float) if frames is not None
-                        else [np.array(obs, dtype=float)])
-            if terminated or truncated:
-                success = bool(terminated and info.get("success")) and reason is None
-                if not success and reason is None:
-                    reason = str(info.get("reason") or ("truncated" if truncated else "ended"))
-                break
-        else:
-            reason = reason or "max_steps"
-        trajectory = np.stack(traj)
-        report.trajectories.append(trajectory)
-        report.steps.append(steps)
-        report.reasons.append(reason)
-        if success:
-            report.successes += 1
-            report.steps_to_target.append(steps)
-        else:
-            shape = tuple(getattr(env.action_space, "shape", None) or ())
-            actions = np.stack(acts) if acts else np.zeros((0, *shape))
-            report.failures.append(Failure(ep, reason or "unknown", start.copy(), trajectory,
-                                           actions, bool(levels[ep] >= 0), int(levels[ep])))
+        run = _episode(env, policy, obs, cap, strict=True, reached=reached)
+        _record(report, ep, start, int(levels[ep]), run, env)
     return report
+
+
+def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
+                        episodes: int = 1000, seed: int = 0,
+                        winning: MemorylessController | None = None,
+                        obs_to_state: Callable[[np.ndarray], np.ndarray] | None = None,
+                        max_steps: int | None = None, progress: bool = False
+                        ) -> ValidationReport:
+    """Run `policy` from the environment's own initial-state distribution and report.
+
+    Episode i starts from `env.reset(seed=seed + i)` with no options, as a user's rollout
+    would. A start counts as winning when its state (`obs_to_state(obs)`, default the
+    observation) lies in the winning set of `winning` (default: `policy.controller`). A run
+    succeeds when the environment terminates it with `info["success"]`; the policy's own
+    fallback outside the winning set is part of the policy here and does not end the run.
+    """
+    if winning is None:
+        winning = getattr(policy, "controller", None)
+    if episodes < 1:
+        raise ControllerError(f"episodes must be >= 1, got {episodes}")
+    cap = 100_000 if max_steps is None else int(max_steps)
+    report: ValidationReport | None = None
+    for ep in tqdm(range(episodes), desc="closed loop from reset", unit="episode",
+                   disable=not progress, leave=False):
+        obs, _ = env.reset(seed=int(seed) + ep)
+        start = np.asarray(obs, dtype=float) if obs_to_state is None else \
+            np.asarray(obs_to_state(np.asarray(obs, dtype=float)), dtype=float)
+        if report is None:
+            report = ValidationReport(episodes, 0, [], [], [], np.zeros((episodes, len(start))),
+                                      np.zeros(episodes, dtype=bool),
+                                      np.full(episodes, -1, dtype=np.int64), [])
+        level = _level(winning, start)
+        report.initial_states[ep] = start
+        report.started_winning[ep] = level >= 0
+        report.initial_levels[ep] = level
+        _record(report, ep, start, level, _episode(env, policy, obs, cap, strict=False), env)
+    assert report is not None
+    return report
+
+
+@dataclass
+class _Run:
+    trajectory: np.ndarray
+    actions: list[np.ndarray]
+    steps: int
+    reason: str | None
+    success: bool
+
+
+def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap: int,
+             strict: bool, reached: Callable[[dict[str, Any]], bool] | None = None) -> _Run:
+    """One closed-loop run from `obs`. `strict`: a fallback decision of the policy before the
+    target was reached (level 0, or `reached(info)`) marks the run failed (it left the winning
+    set); after that, and without `strict`, only the environment decides."""
+    traj, acts = [np.array(obs, dtype=float)], []
+    reason: str | None = None
+    success = met = False
+    steps = 0
+    while steps < cap:
+        try:
+            action = policy(obs)
+        except RedaxError as exc:
+            reason = f"policy: {exc}"
+            break
+        info_p = getattr(policy, "last_info", None) or {}
+        met = met or info_p.get("level") == 0
+        if strict and not met and info_p.get("fallback") is True and reason is None:
+            reason = f"policy: fallback ({info_p.get('reason')})"
+        obs, _, terminated, truncated, info = env.step(action)
+        met = met or (reached is not None and bool(reached(info)))
+        steps += 1
+        acts.append(np.array(action, dtype=float))
+        frames = info.get("frame_observations")
+        traj.extend(np.asarray(frames, dtype=float) if frames is not None
+                    else [np.array(obs, dtype=float)])
+        if terminated or truncated:
+            success = bool(terminated and info.get("success")) and reason is None
+            if reason is None:
+                reason = str(info.get("reason") or ("truncated" if truncated else "ended"))
+            break
+    else:
+        reason = reason or "max_steps"
+    return _Run(np.stack(traj), acts, steps, reason, success)
+
+
+def _record(report: ValidationReport, ep: int, start: np.ndarray, level: int, run: _Run,
+            env: Any) -> None:
+    report.trajectories.append(run.trajectory)
+    report.steps.append(run.steps)
+    report.reasons.append(run.reason)
+    if run.success:
+        report.successes += 1
+        report.steps_to_target.append(run.steps)
+        return
+    shape = tuple(getattr(env.action_space, "shape", None) or ())
+    actions = np.stack(run.actions) if run.actions else np.zeros((0, *shape))
+    report.failures.append(Failure(ep, run.reason or "unknown", start.copy(), run.trajectory,
+                                   actions, level >= 0, level))

@@ -78,16 +78,19 @@ def plot_set(z: Interface, xvar: str, yvar: str, fixed: dict[str, float] | None 
 
 
 def plot_slices(z: Interface, xvar: str, yvar: str, slice_var: str, values: Sequence[float],
-                target: Interface | None = None, path: str | None = None) -> Any:
-    """One panel per value of `slice_var`: the set (and the target) over (xvar, yvar)."""
+                target: Interface | None = None, path: str | None = None,
+                fixed: dict[str, float] | None = None) -> Any:
+    """One panel per value of `slice_var`: the set (and the target) over (xvar, yvar), sliced
+    at `fixed` values of further states (the others are projected); titles state the slice."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(values), figsize=(4 * len(values), 4), squeeze=False)
     for ax, v in zip(axes[0], values, strict=True):
-        plot_set(z, xvar, yvar, {slice_var: v}, ax=ax, label="winning")
+        at = {**(fixed or {}), slice_var: v}
+        plot_set(z, xvar, yvar, at, ax=ax, label="winning")
         if target is not None:
-            plot_set(target, xvar, yvar, {slice_var: v}, ax=ax, color="tab:green", alpha=0.8,
-                     label="target")
-        ax.set_title(f"{slice_var} = {v:.3g}")
+            plot_set(target, xvar, yvar, {k: x for k, x in at.items() if k in target.inputs},
+                     ax=ax, color="tab:green", alpha=0.8, label="target")
+        ax.set_title(", ".join(f"{k} = {x:.3g}" for k, x in at.items()), fontsize=9)
     fig.tight_layout()
     if path:
         fig.savefig(path, dpi=120)
