@@ -200,7 +200,8 @@ class LunarLanderEnv(FrameRendering, gym.Env):
         ``"target"`` the state is in ``target`` (success);
         ``"out_of_bounds"`` the state left ``region`` while not touching the ground.
     While in contact but not settled the episode continues; while running ``reason`` is None.
-    ``info`` also holds ``success``, ``leg_contact`` (left, right), ``hull_contact``,
+    ``info`` also holds ``success``, ``leg_contact`` (left, right), ``hull_contact``, ``touched``
+    (the lander has touched the ground at some frame of this episode),
     ``main_power`` (u1) and ``side_power`` (u2).
 
     Reward (Gymnasium's shaping): the change of ``-100 |(px, py)| - 100 |(vx, vy)|
@@ -361,7 +362,7 @@ class LunarLanderEnv(FrameRendering, gym.Env):
     def _info(self, reason: str | None, legs: tuple[bool, bool], hull: bool,
               m_power: float, s_power: float) -> dict[str, Any]:
         return {"success": reason in ("landed", "target"), "reason": reason,
-                "leg_contact": legs, "hull_contact": hull,
+                "leg_contact": legs, "hull_contact": hull, "touched": self._touching,
                 "main_power": m_power, "side_power": s_power}
 
     def _checked_action(self, action: object) -> np.ndarray:
