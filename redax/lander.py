@@ -1,12 +1,23 @@
-"""The paper's lunar lander (appendix "Lunar Lander") as a synthesis problem.
+"""The paper's lunar lander (appendix "Lunar Lander") as a synthesis problem: landing on the pad.
 
 State `(px, py, vx, vy, theta, omega)` in the environment's normalized units, controls `u1`
 (main engine power, an index into LANDER_U1) and `u2` (side engine power in LANDER_U2), and six
-interfaces with the paper's heterogeneous bits, held for `period` frames:
+interfaces with heterogeneous bits, held for `period` frames:
 
     F_px: (px, vx, theta, u) -> px+      F_vx: (vx, theta, omega, u) -> vx+
-    F_py: (py, vy, theta, u) -> py+      F_vy: (vy, theta, omega, u) -> vy+
+    F_py: (py, vy, u) -> py+             F_vy: (vy, u) -> vy+
     F_theta: (theta, omega, u2) -> theta+   F_omega: (omega, u2) -> omega+
+
+The vertical interfaces read no angle: theta ranges over its domain, where cos(theta) >= 0.92.
+
+The objective is a landing. The abstraction is free flight, so its height `py` extends below the
+ground (`py < 0`, where the feet touch it): a step that ends there touched down during the step.
+The target is touchdown in the pad's middle (`|px| <= .11`, the feet 0.067 further out, the pad
+0.2), upright and slow (`|vx| <= .14`, `|theta|, |omega| <= .19`); the domain bounds the descent
+speed (`vy >= -.44`), so every touchdown is below the environment's crash speed of 0.5. From
+every such state just above the ground, the environment lands (both legs on the pad, at rest)
+with the engines off. Below-ground states outside the target are crashes: the game avoids them
+(its safe set is `py >= 0` and the target).
 
 Nothing here imports the environment: the map from engine powers to actions is passed in.
 """
@@ -14,6 +25,7 @@ Nothing here imports the environment: the map from engine powers to actions is p
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,50 +33,83 @@ import numpy as np
 from redax.abstraction import InterfaceSpec
 from redax.bdd import Manager
 from redax.errors import SynthesisError
-from redax.overapprox import Empirical
+from redax.lander_model import LanderModel, lander_box
+from redax.overapprox import Empirical, SoundBox
 from redax.problem import NEXT, Problem, declare_by_sharing
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid
 
 LANDER_U1 = (0.0, 0.66, 0.83, 1.0)
 LANDER_U2 = (-0.5, 0.0, 0.5)
-LANDER_REGION = {"px": (-1.0, 1.0), "py": (0.0, 1.3), "vx": (-1.0, 1.0), "vy": (-1.0, 1.0),
-                 "theta": (-np.pi / 5, np.pi / 5), "omega": (-0.6, 0.6)}
-LANDER_TARGET = {"px": (-0.1, 0.1), "py": (0.05, 0.15), "theta": (-0.15, 0.15),
-                 "vy": (-0.2, 0.3)}
+STATES = ("px", "py", "vx", "vy", "theta", "omega")
+# Dyadic bounds: every cell face of these grids is a float exactly, so the ground (py = 0) and
+# the target's edges are faces and no row of cells is lost to rounding at an edge.
+LANDING_REGION = {"px": (-0.5, 0.5), "py": (-0.1875, 1.3125), "vx": (-0.5, 0.5),
+                  "vy": (-0.4375, 0.5625), "theta": (-0.5, 0.5), "omega": (-0.5, 0.5)}
+LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375),
+                  "vx": (-0.140625, 0.140625), "theta": (-0.1875, 0.1875),
+                  "omega": (-0.1875, 0.1875)}
+IDLE = {"u1": 0, "u2": 0.0}
+"""Engines off: the controls a policy falls back to outside its winning set."""
 
-LANDER_PRESETS: dict[str, dict[str, Any]] = {
-    # (bits of the state in each interface), following the paper's table of heterogeneous grids
-    "paper": {"px": 8, "py": 8, "v": 6, "theta": 5, "theta_pos": 3, "omega": 4},
-    # Measured for LANDER_TARGET (shifted grids, lander_empirical(), 9 frames, 2 shared cores):
-    # 2-4 min abstraction, 3 s synthesis; the basin grows 4.98e6 -> 7.63e6 -> 8.27e6 -> 8.32e6
-    # states, then stalls (fixed point after 6 iterations); 100% of 200 closed-loop runs from it
-    # reach the target. It stalls because a cell maps to ~3.7 py, ~2.5 vy, ~4 theta cells (two
-    # shifted coarse grids lose the fine precision of coupled inputs), not by a bug. 5 py bits
-    # leave the target's py range one cell wide (nothing is won); (6, 6, 5, 5, 3, 4) bits win one
-    # ring of cells only; 7 px or vy bits or a 12-frame period cost more and stall as early;
-    # 5 omega bits miss successors (the side-engine torque depends on the hidden theta).
-    "small": {"px": 6, "py": 7, "v": 6, "theta": 5, "theta_pos": 3, "omega": 4},
-    # The former "small" grid (seconds): enough for a large descent box such as
-    # px (-.4, .4), py (.15, .6), vy (-.6, .4), not for LANDER_TARGET.
-    "tiny": {"px": 5, "py": 5, "v": 4, "theta": 4, "theta_pos": 2, "omega": 3},
+
+@dataclass(frozen=True)
+class LanderPreset:
+    """A grid for the landing problem: bits per state, the bits of theta where px and py read it,
+    the period in frames, the node budget above which the game coarsens (None: exact), the
+    default game-step cap, the environment options it is for, and what it is for."""
+
+    bits: Mapping[str, int]
+    theta_pos: int = 3
+    period: int = 9
+    max_nodes: int | None = None
+    steps: int | None = None
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    purpose: str = ""
+
+
+LANDER_PRESETS: dict[str, LanderPreset] = {
+    # 2^32 cells, seconds: the basin (11 steps to a fixed point) reaches about 0.1 above the
+    # ground at rest, so its environment starts hovering just above the pad.
+    "tiny": LanderPreset(
+        {"px": 6, "py": 6, "vx": 6, "vy": 5, "theta": 4, "omega": 5},
+        env_kwargs={"initial_state": [[-0.05, 0.05], [0.03, 0.06], [-0.02, 0.02],
+                                      [-0.02, 0.02], [-0.02, 0.02], [-0.02, 0.02]]},
+        purpose="lands from a hover just above the pad (py .03-.06; CI-sized)"),
+    # 2^34 cells, about two minutes: a fixed point after 15 steps whose basin reaches py ~0.28
+    # only when already descending; it does not reach the default start box (py .9-1.2):
+    # the horizontal chain cannot be held longer at this precision, and finer grids blow the
+    # basins' BDDs up (measured in the closing note of this preset's issue).
+    "small": LanderPreset(
+        {"px": 6, "py": 7, "vx": 6, "vy": 6, "theta": 4, "omega": 5},
+        purpose="lands from low, descending states; aims at the environment's default start "
+                "box, which it does not reach yet"),
+    "paper": LanderPreset(
+        {"px": 8, "py": 8, "vx": 6, "vy": 6, "theta": 5, "omega": 4}, max_nodes=1_000_000,
+        steps=25, purpose="the paper's table of bits (256x256x64x64x32x16), coarsened above "
+                          "10^5-10^6 nodes, capped at 25 steps"),
 }
 
 
 def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                   preset: str = "small", period: int = 9,
+                   preset: str = "small", period: int | None = None,
                    target: Mapping[str, tuple[float, float]] | None = None,
                    mgr: Manager | None = None) -> Problem:
-    """The paper's lunar lander with its table of heterogeneous bits and a `period`-frame step.
+    """The landing problem on a preset's grid (see the module), `period` frames per step
+    (default: the preset's).
 
     `to_action(u1, u2)` maps the paper's engine powers to environment actions (pass
     `envs.paper_to_action`). Controls: `u1` indexes LANDER_U1 (a `DiscreteSet(4)`), `u2` is a
-    point of `EmbeddedGrid(3, -.5, .5)`.
+    point of `EmbeddedGrid(3, -.5, .5)`. `target` replaces LANDING_TARGET.
     """
     if preset not in LANDER_PRESETS:
         raise SynthesisError(f"unknown lander preset {preset!r}; use one of {list(LANDER_PRESETS)}")
-    b = LANDER_PRESETS[preset]
+    pre = LANDER_PRESETS[preset]
+    period = pre.period if period is None else period
+    if isinstance(period, bool) or not isinstance(period, int) or period < 1:
+        raise SynthesisError(f"period must be a positive number of frames, got {period!r}")
+    b = dict(pre.bits)
     mgr = Manager() if mgr is None else mgr
-    sp = {n: DynamicCover(*LANDER_REGION[n]) for n in LANDER_REGION}
+    sp = {n: DynamicCover(*LANDING_REGION[n]) for n in STATES}
     u1, u2 = DiscreteSet(len(LANDER_U1)), EmbeddedGrid(3, LANDER_U2[0], LANDER_U2[-1])
     u1_values = np.asarray(LANDER_U1)
 
@@ -73,36 +118,42 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
 
     hidden_u1 = {"u1": tuple(range(len(LANDER_U1)))}
 
-    def spec(inputs: dict[str, Any], out: str, bits: int, hidden: dict | None = None
-             ) -> InterfaceSpec:
-        return InterfaceSpec(inputs=inputs, outputs={out + NEXT: (sp[out], bits)}, period=period,
+    def spec(inputs: dict[str, Any], out: str, hidden: dict | None = None) -> InterfaceSpec:
+        ins = {k: (sp[k], v) if isinstance(v, int) else v for k, v in inputs.items()}
+        return InterfaceSpec(inputs=ins, outputs={out + NEXT: (sp[out], b[out])}, period=period,
                              hidden_controls=hidden or {}, to_controls=to_controls)
 
     specs = {
-        "F_px": spec({"px": (sp["px"], b["px"]), "vx": (sp["vx"], b["v"]),
-                      "theta": (sp["theta"], b["theta_pos"]), "u1": u1, "u2": u2}, "px", b["px"]),
-        "F_py": spec({"py": (sp["py"], b["py"]), "vy": (sp["vy"], b["v"]),
-                      "theta": (sp["theta"], b["theta_pos"]), "u1": u1, "u2": u2}, "py", b["py"]),
-        "F_vx": spec({"vx": (sp["vx"], b["v"]), "theta": (sp["theta"], b["theta"]),
-                      "omega": (sp["omega"], b["omega"]), "u1": u1, "u2": u2}, "vx", b["v"]),
-        "F_vy": spec({"vy": (sp["vy"], b["v"]), "theta": (sp["theta"], b["theta"]),
-                      "omega": (sp["omega"], b["omega"]), "u1": u1, "u2": u2}, "vy", b["v"]),
-        "F_theta": spec({"theta": (sp["theta"], b["theta"]), "omega": (sp["omega"], b["omega"]),
-                         "u2": u2}, "theta", b["theta"], hidden_u1),
-        "F_omega": spec({"omega": (sp["omega"], b["omega"]), "u2": u2}, "omega", b["omega"],
-                        hidden_u1),
+        "F_px": spec({"px": b["px"], "vx": b["vx"], "theta": pre.theta_pos, "u1": u1, "u2": u2},
+                     "px"),
+        "F_py": spec({"py": b["py"], "vy": b["vy"], "u1": u1, "u2": u2}, "py"),
+        "F_vx": spec({"vx": b["vx"], "theta": b["theta"], "omega": b["omega"], "u1": u1,
+                      "u2": u2}, "vx"),
+        "F_vy": spec({"vy": b["vy"], "u1": u1, "u2": u2}, "vy"),
+        "F_theta": spec({"theta": b["theta"], "omega": b["omega"], "u2": u2}, "theta", hidden_u1),
+        "F_omega": spec({"omega": b["omega"], "u2": u2}, "omega", hidden_u1),
     }
-    declare_by_sharing(mgr, list(specs.values()))
-    bits = {"px": b["px"], "py": b["py"], "vx": b["v"], "vy": b["v"], "theta": b["theta"],
-            "omega": b["omega"]}
-    tgt = dict(LANDER_TARGET if target is None else target)
-
+    # The horizontal chain on top, the vertical pair below: the basins couple them only through
+    # the time left before touchdown, and this order keeps that coupling at the bottom.
+    declare_by_sharing(mgr, list(specs.values()),
+                       order=["u2", "omega", "theta", "vx", "px", "u1", "py", "vy"])
+    tgt = dict(LANDING_TARGET if target is None else target)
     return Problem(
-        name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=bits,
+        name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=b,
         specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
-        env_id="redax/LunarLander-v0",
-        env_kwargs={"target": [list(tgt.get(n, LANDER_REGION[n])) for n in LANDER_REGION]},
-    )
+        env_id="redax/LunarLander-v0", env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE),
+        safe_box={"py": (0.0, LANDING_REGION["py"][1])})
+
+
+def lander_sound() -> SoundBox:
+    """Interval enclosure of the identified free-flight model (`redax.lander_model`): sound with
+    respect to that model (and, by the cross-check in the tests, containing pymunk's steps)."""
+    return SoundBox(lander_box)
+
+
+def lander_model() -> LanderModel:
+    """The identified model over LANDING_REGION (its bounds are the range of unread states)."""
+    return LanderModel(np.array([LANDING_REGION[n] for n in STATES]))
 
 
 def lander_action(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray]

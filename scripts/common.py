@@ -15,9 +15,10 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from controllers import ControllerPolicy, HoldAction, validate
+from controllers import ControllerPolicy, HoldAction, validate, validate_from_reset
 from redax.bdd import is_memory_error
 from redax.checkpoint import Checkpoint
+from redax.overapprox import SoundBox
 from redax.parallel import KINDS, open_executor
 from redax.persist import save_controller
 from redax.pipeline import abstract_problem, synthesize
@@ -52,6 +53,7 @@ class Run:
     report: Any
     watch: Stopwatch
     controller_path: str
+    from_reset: Any = None
 
 
 
@@ -65,6 +67,10 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                              "states; the same seed prints the same numbers (default: 0)")
     parser.add_argument("--episodes", type=int, default=200,
                         help="closed-loop episodes from random winning states (default: 200)")
+    parser.add_argument("--reset-episodes", type=int, default=200,
+                        help="closed-loop episodes from the environment's own reset(seed=i) "
+                             "distribution, i = seed, seed + 1, ...; 0 skips them "
+                             "(default: 200)")
     parser.add_argument("--steps", type=int, default=None,
                         help="cap on game iterations (default: run to the fixed point)")
     parser.add_argument("--executor", default="auto", choices=list(KINDS),
@@ -76,10 +82,11 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                              "dask / ray start local workers (default: none)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local workers of process / thread / dask / ray (default: cores)")
-    parser.add_argument("--chunk-size", type=int, default=512,
+    parser.add_argument("--chunk-size", type=int, default=None,
                         help="simulated boxes per sampling task (each task's random numbers "
                              "are seeded by its index, so a result depends on this, never on "
-                             "the executor) (default: 512)")
+                             "the executor) (default: 512 when simulating, 16384 for interval "
+                             "enclosures)")
     parser.add_argument("--checkpoint", default=None, metavar="FILE",
                         help="save the game (winning set, controller so far, trace) to FILE and "
                              "the finished sampling tasks to FILE.samples.npz (default: none)")
@@ -106,9 +113,12 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
 def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapprox: Any,
                             args: argparse.Namespace, *, mode: str,
                             max_nodes: int | None = None, budgets: list[int] | None = None,
-                            env_kwargs: dict[str, Any] | None = None, **save_meta: Any) -> Run:
+                            env_kwargs: dict[str, Any] | None = None,
+                            reached: Callable[[dict[str, Any]], bool] | None = None,
+                            **save_meta: Any) -> Run:
     """Abstract, synthesize, save the controller, and validate it in closed loop (each stage
-    timed; actions held for the problem's period)."""
+    timed; actions held for the problem's period): from the winning set (`reached(info)`: the
+    environment says the target was reached, see `controllers.validate`) and from resets."""
     watch = Stopwatch()
     progress = not args.no_progress
     if args.max_memory is not None:
@@ -125,7 +135,9 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                 args.executor, scheduler=args.scheduler, workers=args.workers) as executor:
             comps = abstract_problem(problem, system, sampler, overapprox, executor=executor,
                                      seed=args.seed, progress=progress,
-                                     chunk_size=args.chunk_size, checkpoint=samples_file)
+                                     chunk_size=args.chunk_size or (
+                                         16384 if isinstance(overapprox, SoundBox) else 512),
+                                     checkpoint=samples_file)
         with watch.time("synthesis"):
             result = synthesize(problem, comps, mode=mode, steps=args.steps,
                                 max_nodes=max_nodes, budgets=budgets, progress=progress,
@@ -152,16 +164,27 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                        f"{', '.join(saved)}; continue with --resume {game_file}")
     save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
                     env_kwargs=env_kwargs, abstraction=next(iter(comps.values())).meta,
-                    game_steps=result.steps, period=problem.period, **save_meta)
+                    game_steps=result.steps, period=problem.period, idle=problem.idle,
+                    **save_meta)
     env = gymnasium.make(problem.env_id, **env_kwargs)
     if problem.period > 1:
         env = HoldAction(env, problem.period)
+    fallback = problem.action_of(problem.idle) if problem.idle else None
     policy = ControllerPolicy(result.controller, action_map=problem.action_of,
-                              action_space=env.action_space)
+                              action_space=env.action_space,
+                              on_outside="fallback" if fallback is not None else "raise",
+                              fallback_action=fallback)
     with watch.time("rollout"):
-        report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
-                          seed=args.seed, winning=result.controller, progress=progress)
-    return Run(problem, comps, result, report, watch, path)
+        report = validate(env, policy, episodes=args.episodes,
+                          max_steps=None if fallback is not None else result.steps + 1,
+                          seed=args.seed, winning=result.controller, progress=progress,
+                          reached=reached)
+    from_reset = None
+    if args.reset_episodes > 0:
+        with watch.time("rollout_from_reset"):
+            from_reset = validate_from_reset(env, policy, episodes=args.reset_episodes,
+                                             seed=args.seed, progress=progress)
+    return Run(problem, comps, result, report, watch, path, from_reset)
 
 
 def memory_failure(args: argparse.Namespace, what: str, saved: str | None) -> None:
@@ -195,6 +218,7 @@ def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
         "sound": bool(meta.get("sound", False)),
         "period": problem.period,
         "closed_loop": closed_loop_summary(run.report),
+        "from_reset": from_reset_summary(run.from_reset),
         "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds,
                    "coarsened": r.coarsened} for r in result.trace],
         **extra,
@@ -243,6 +267,11 @@ def print_summary(summary: dict[str, Any], files: list[str]) -> None:
     ]
     if cl.get("failure_reasons"):
         lines.append(f"failures             {cl['failure_reasons']}")
+    fr = summary.get("from_reset")
+    if fr:
+        lines.append(f"from env.reset()     {fr['successes']}/{fr['episodes']} succeeded "
+                     f"(success rate {fr['success_rate']:.3f}), {fr['winning_starts']} started "
+                     f"in the winning set; {fr['reasons']}")
     lines.append("files                " + ", ".join(files))
     print("\n".join(lines))
 
@@ -261,6 +290,27 @@ def closed_loop_summary(report: Any) -> dict[str, Any]:
         "max_steps": max(report.steps_to_target) if report.steps_to_target else None,
         "all_met_spec": report.all_met_spec,
         "failure_reasons": reasons,
+    }
+
+
+def from_reset_summary(report: Any) -> dict[str, Any] | None:
+    """The `from_reset` part of `summary.json`: runs from the environment's own reset
+    distribution, how many started in the winning set, and every termination reason."""
+    if report is None:
+        return None
+    reasons: dict[str, int] = {}
+    for r in report.reasons:
+        reasons[str(r)] = reasons.get(str(r), 0) + 1
+    winning = np.asarray(report.started_winning, dtype=bool)
+    failed = {f.episode for f in report.failures}
+    ok = np.array([k not in failed for k in range(report.episodes)])
+    return {
+        "episodes": report.episodes,
+        "winning_starts": int(winning.sum()),
+        "successes": report.successes,
+        "success_rate": report.success_rate,
+        "success_rate_from_winning_starts": float(ok[winning].mean()) if winning.any() else None,
+        "reasons": reasons,
     }
 
 

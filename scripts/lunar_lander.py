@@ -1,16 +1,16 @@
-"""Synthesize a controller for the pymunk lunar lander, then roll it out in redax/LunarLander-v0.
+"""Synthesize a landing controller for the pymunk lunar lander, then fly it in redax/LunarLander-v0.
 
-Pipeline (paper, appendix "Lunar Lander"): sample the real pymunk simulator over a 9-frame period
-into six interfaces with heterogeneous bits (F_px, F_py, F_vx, F_vy, F_theta, F_omega) using two
-coarse shifted grids and the EMPIRICAL over-approximator (bounding boxes of simulated corners,
-centres and random points, inflated), run the reach game with the decomposed predecessor
-(greedy coarsening with a node budget growing from 10^5 to 10^6 for --preset paper), save the
-controller, and validate the policy in closed loop, holding each action for the period.
+Pipeline: abstract the lander's free flight over a period of frames into six interfaces with
+heterogeneous bits (F_px, F_py, F_vx, F_vy, F_theta, F_omega) -- by default every input cell
+through the SOUND interval enclosure of the identified free-flight model (sound with respect to
+that model, which matches pymunk in flight to ~1e-15), or, with --overapprox empirical, by
+sampling the real pymunk simulator (bounding boxes of simulated points, inflated: EMPIRICAL) --
+run the reach game for a touchdown on the pad (redax.lander), save the controller, and fly the
+policy in closed loop, holding each action for the period: from random winning states, and from
+the environment's own reset(seed=i) distribution (engines off outside the winning set).
 
-Default objective: reach px in [-.1, .1], py in [.05, .15], theta in [-.15, .15],
-vy in [-.2, .3] (just above the pad, upright, slow) while staying in the region of interest.
-
-Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png, trace.png.
+Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png (from the
+winning set), landings.png (from resets, with the ground and the pad), trace.png.
 """
 
 from __future__ import annotations
@@ -31,39 +31,48 @@ from common import (  # noqa: E402
 )
 
 import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
-from controllers import plot_validation  # noqa: E402
+from controllers import plot_landings, plot_validation  # noqa: E402
 from envs import LanderSimulator, paper_to_action  # noqa: E402
-from redax.lander import LANDER_PRESETS, lander_empirical, lander_problem  # noqa: E402
+from redax.lander import (  # noqa: E402
+    LANDER_PRESETS,
+    lander_empirical,
+    lander_model,
+    lander_problem,
+    lander_sound,
+)
 from redax.pipeline import node_schedule  # noqa: E402
 from redax.plot import plot_slices, plot_trace  # noqa: E402
 from redax.samplers import Exhaustive, ShiftedGrids  # noqa: E402
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    presets = "; ".join(f"{k}: {v.purpose}" for k, v in LANDER_PRESETS.items())
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--preset", choices=sorted(LANDER_PRESETS), default="small",
-                   help="bits per variable: 'small' (about a minute on 2 cores), 'tiny' (seconds; "
-                        "a coarse grid for large targets) or "
-                        "'paper' (256x256x64x64x32x16, about 137 billion states) "
-                        "(default: small)")
-    p.add_argument("--period", type=int, default=9,
-                   help="frames per controller step (zero-order hold) (default: 9)")
-    p.add_argument("--sampler", choices=["shifted", "exhaustive"], default="shifted",
-                   help="two coarse shifted grids (the paper's), or every input cell "
-                        "(default: shifted)")
+    p.add_argument("--preset", choices=list(LANDER_PRESETS), default="small",
+                   help=f"the grid and its objective ({presets}) (default: small)")
+    p.add_argument("--period", type=int, default=None,
+                   help="frames per controller step (zero-order hold) (default: the preset's)")
+    p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
+                   help="interval enclosure of the identified model, or bounding boxes of "
+                        "simulated pymunk points (default: sound)")
+    p.add_argument("--sampler", choices=["shifted", "exhaustive"], default=None,
+                   help="every input cell, or two coarse shifted grids (the paper's) "
+                        "(default: exhaustive when sound, shifted when empirical)")
     p.add_argument("--k", type=int, default=4,
-                   help="random interior points per box besides corners and centre (default: 4)")
+                   help="empirical: random interior points per box besides corners and centre "
+                        "(default: 4)")
     p.add_argument("--relative-margin", type=float, default=0.05,
-                   help="inflate each empirical box by this fraction of its width "
+                   help="empirical: inflate each box by this fraction of its width "
                         "(default: 0.05)")
     p.add_argument("--pre", choices=["decomposed", "coarsening"], default=None,
                    help="decomposed predecessor, or decomposed with greedy coarsening under a "
-                        "node budget (default: decomposed for small, coarsening for paper)")
-    p.add_argument("--min-nodes", type=int, default=100_000,
-                   help="first node budget of the coarsening schedule (default: 10^5)")
-    p.add_argument("--max-nodes", type=int, default=1_000_000,
-                   help="last node budget of the coarsening schedule (default: 10^6)")
+                        "node budget (default: coarsening where the preset has a budget)")
+    p.add_argument("--min-nodes", type=int, default=None,
+                   help="first node budget of the coarsening schedule (default: the preset's "
+                        "budget, 10^5 for paper)")
+    p.add_argument("--max-nodes", type=int, default=None,
+                   help="last node budget of the coarsening schedule (default: the preset's)")
     p.add_argument("--engine-noise", type=float, default=0.0,
                    help="engine dispersion in the closed-loop environment, as a robustness "
                         "check (default: 0, as abstracted)")
@@ -71,10 +80,17 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                    help="exit non-zero when the closed-loop success rate is below this")
     add_common_flags(p, default_out="out/lunar_lander")
     args = p.parse_args(argv)
+    preset = LANDER_PRESETS[args.preset]
+    if args.sampler is None:
+        args.sampler = "exhaustive" if args.overapprox == "sound" else "shifted"
+    if args.max_nodes is None:
+        args.max_nodes = preset.max_nodes or 1_000_000
+    if args.min_nodes is None:
+        args.min_nodes = min(100_000, args.max_nodes)
     if args.pre is None:
-        args.pre = "coarsening" if args.preset == "paper" else "decomposed"
-    if args.steps is None and args.preset == "paper":
-        args.steps = 25
+        args.pre = "coarsening" if preset.max_nodes else "decomposed"
+    if args.steps is None:
+        args.steps = preset.steps
     return args
 
 
@@ -82,34 +98,56 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
-    overapprox = lander_empirical(k=args.k, relative=args.relative_margin)
+    if args.overapprox == "sound":
+        system, overapprox = lander_model(), lander_sound()
+    else:
+        system, overapprox = LanderSimulator(), lander_empirical(args.k, args.relative_margin)
     budgets = node_schedule(args.min_nodes, args.max_nodes, 11) \
         if args.pre == "coarsening" else None
     env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
-    run = synthesize_then_rollout(problem, LanderSimulator(), sampler, overapprox, args,
+    run = synthesize_then_rollout(problem, system, sampler, overapprox, args,
                                   mode=args.pre, budgets=budgets, env_kwargs=env_kwargs,
-                                  preset=args.preset)
+                                  reached=touched_down, preset=args.preset)
     comps = run.components
     summary = summary_of(
         run, preset=args.preset, predecessor=args.pre, engine_noise=args.engine_noise,
+        objective=LANDER_PRESETS[args.preset].purpose,
         abstraction={"sampler": args.sampler, "overapprox": repr(overapprox),
-                     "bits": LANDER_PRESETS[args.preset],
+                     "soundness": "sound with respect to the identified free-flight model"
+                     if args.overapprox == "sound" else "empirical (sampled pymunk simulator)",
+                     "bits": dict(problem.bits),
                      "samples": {k: c.meta.get("samples") for k, c in comps.items()},
                      "simulated_points": {k: c.meta.get("simulated_points")
                                           for k, c in comps.items()}})
     files = [run.controller_path, write_summary(args.out, summary)]
     if not args.no_figures:
-        paths = [os.path.join(args.out, n)
-                 for n in ("winning_set.png", "trajectories.png", "trace.png")]
-        result = run.result
-        plot_slices(result.winning, "px", "py", "vy", [-0.5, 0.0, 0.25],
-                    target=problem.target(), path=paths[0])
-        plot_validation(run.report, result.controller, "px", "py", path=paths[1])
-        plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
-                   path=paths[2], title=f"lunar lander reach game ({args.preset})")
-        files += paths
+        files += figures(args.out, problem, run)
     print_summary(summary, files)
     return exit_code(summary, args.require_success)
+
+
+def touched_down(info: dict) -> bool:
+    """The landing target is a touchdown: the lander has touched the ground (in any frame)."""
+    return bool(info.get("touched"))
+
+
+def figures(out: str, problem, run) -> list[str]:
+    """Winning-set slices, trajectories from the winning set and from resets, the game trace."""
+    names = ("winning_set.png", "trajectories.png", "landings.png", "trace.png")
+    paths = [os.path.join(out, n) for n in names]
+    result = run.result
+    plot_slices(result.winning, "px", "py", "vy", [-0.3, -0.1, 0.0],
+                target=problem.target(), path=paths[0],
+                fixed={"vx": 0.0, "theta": 0.0, "omega": 0.0})
+    plot_validation(run.report, result.controller, "px", "py", path=paths[1])
+    if run.from_reset is not None:
+        plot_landings(run.from_reset, path=paths[2],
+                      title=f"lunar lander ({run.problem.name}): flights from env.reset()")
+    else:
+        paths.remove(paths[2])
+    plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
+               path=paths[-1], title="lunar lander landing game")
+    return paths
 
 
 if __name__ == "__main__":

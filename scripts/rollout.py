@@ -1,25 +1,33 @@
 """Load a saved controller and roll it out in the environment it was synthesized for.
 
 The controller file (written by scripts/dubins.py or scripts/lunar_lander.py) records its
-environment, the environment's options and the controller period; this program rebuilds the
-policy, runs --episodes closed-loop episodes from random winning states, prints the report, and
-with --gif writes the first --gif-episodes episodes as an animated GIF.
+environment, the environment's options, the controller period and its fallback controls; this
+program rebuilds the policy, runs --episodes closed-loop episodes from random winning states (or,
+with --from-reset, from the environment's own reset(seed=i) distribution, the policy falling
+back outside its winning set), prints the report (and the from_reset block as JSON), and with
+--gif writes the first --gif-episodes episodes as an animated GIF captioned with the episode,
+the step and how the episode ended.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 
 import gymnasium
-import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import closed_loop_summary, run_main  # noqa: E402
+from common import closed_loop_summary, from_reset_summary, run_main  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers the environments)
-from controllers import ControllerPolicy, HoldAction, validate  # noqa: E402
+from controllers import (  # noqa: E402
+    ControllerPolicy,
+    HoldAction,
+    validate,
+    validate_from_reset,
+)
 from envs import paper_to_action  # noqa: E402
 from redax.errors import PersistError  # noqa: E402
 from redax.examples import dubins_action  # noqa: E402
@@ -34,6 +42,8 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--episodes", type=int, default=20,
                    help="closed-loop episodes from random winning states (default: 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the initial states (default: 0)")
+    p.add_argument("--from-reset", action="store_true",
+                   help="start from env.reset(seed=seed + i) instead of winning states")
     p.add_argument("--gif", default=None, help="write the first episodes to this GIF file")
     p.add_argument("--gif-episodes", type=int, default=3,
                    help="how many episodes the GIF shows (default: 3)")
@@ -56,29 +66,38 @@ def make_env(meta: dict):
     return HoldAction(env, period) if period > 1 else env
 
 
-def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: np.ndarray,
+def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: list[dict],
               max_steps: int, fps: int) -> int:
-    """Render the episodes from `starts` frame by frame into one GIF; returns the frame count."""
-    from PIL import Image
+    """Render episodes frame by frame into one GIF, each frame captioned with the episode, the
+    controller step and, at its end, the termination reason. `starts`: `reset` keyword
+    arguments per episode. Returns the frame count."""
+    from PIL import Image, ImageDraw
 
     env = gymnasium.make(meta["env_id"], render_mode="rgb_array", **meta.get("env_kwargs", {}))
     period = int(meta.get("period", 1))
-    frames = []
-    for start in starts:
-        obs, _ = env.reset(options={"state": start})
-        frames.append(env.render())
-        for _ in range(max_steps):
+    images = []
+
+    def frame(episode: int, step: int, reason: str | None) -> None:
+        image = Image.fromarray(env.render())
+        caption = f"episode {episode}  step {step}" + (f"  {reason}" if reason else "")
+        ImageDraw.Draw(image).text((8, 8), caption, fill=(255, 255, 255))
+        images.append(image)
+
+    for episode, kwargs in enumerate(starts):
+        obs, _ = env.reset(**kwargs)
+        frame(episode, 0, None)
+        for step in range(1, max_steps + 1):
             action = policy(obs)
-            done = False
             for _ in range(period):
-                obs, _, terminated, truncated, _ = env.step(action)
-                done = terminated or truncated
-                if done:
+                obs, _, terminated, truncated, info = env.step(action)
+                if terminated or truncated:
                     break
-            frames.append(env.render())
-            if done:
+            end = terminated or truncated
+            reason = (info.get("reason") or ("truncated" if truncated else None)) if end else None
+            frame(episode, step, reason)
+            if end:
+                images.extend([images[-1]] * fps)  # hold the last frame for a second
                 break
-    images = [Image.fromarray(f) for f in frames]
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
                    loop=0)
     env.close()
@@ -87,6 +106,8 @@ def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: np.ndarra
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    if args.gif and not os.path.isdir(os.path.dirname(os.path.abspath(args.gif))):
+        raise PersistError(f"--gif {args.gif!r}: its folder does not exist")
     controller = load_controller(args.controller)
     meta = controller.meta
     for key in ("system", "env_id"):
@@ -94,15 +115,25 @@ def main(argv: list[str] | None = None) -> int:
             raise PersistError(f"{args.controller!r} does not say its {key}; save it with "
                                "scripts/dubins.py or scripts/lunar_lander.py")
     env = make_env(meta)
-    policy = ControllerPolicy(controller, action_map=action_map(meta["system"]),
-                              action_space=env.action_space)
+    to_action = action_map(meta["system"])
+    idle = meta.get("idle") or None
+    policy = ControllerPolicy(controller, action_map=to_action, action_space=env.action_space,
+                              on_outside="fallback" if idle else "raise",
+                              fallback_action=to_action(idle) if idle else None)
     steps = int(meta.get("game_steps", 100)) + 1
-    report = validate(env, policy, episodes=args.episodes, max_steps=steps, seed=args.seed,
-                      winning=controller)
+    if args.from_reset:
+        report = validate_from_reset(env, policy, episodes=args.episodes, seed=args.seed)
+        starts = [{"seed": args.seed + k} for k in range(args.gif_episodes)]
+        steps = 1000
+        print(json.dumps({"from_reset": from_reset_summary(report)}, indent=1))
+    else:
+        report = validate(env, policy, episodes=args.episodes, seed=args.seed,
+                          winning=controller, max_steps=None if idle else steps,
+                          reached=lambda info: bool(info.get("touched")))
+        starts = [{"options": {"state": s}} for s in report.initial_states[: args.gif_episodes]]
     print(report.summary())
     if args.gif:
-        n = write_gif(args.gif, meta, policy, report.initial_states[: args.gif_episodes], steps,
-                      args.fps)
+        n = write_gif(args.gif, meta, policy, starts, steps, args.fps)
         print(f"wrote {n} frames to {args.gif}")
     cl = closed_loop_summary(report)
     return 0 if cl["all_met_spec"] or meta.get("abstraction", {}).get("sound") is False else 1

@@ -1,4 +1,4 @@
-"""End-to-end run of scripts/lunar_lander.py on the small preset, judged by its summary."""
+"""End-to-end run of scripts/lunar_lander.py on the tiny preset, judged by its summary."""
 
 from __future__ import annotations
 
@@ -10,22 +10,27 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def test_small_lander_run_wins_beyond_the_target_and_lands_in_it(tmp_path):
+def test_tiny_lander_run_lands_from_resets_and_from_the_winning_set(tmp_path):
     out = tmp_path / "lander"
     proc = subprocess.run(
-        [sys.executable, os.path.join(ROOT, "scripts", "lunar_lander.py"), "--preset", "small",
-         "--out", str(out), "--episodes", "60", "--no-progress", "--require-success", "0.95"],
+        [sys.executable, os.path.join(ROOT, "scripts", "lunar_lander.py"), "--preset", "tiny",
+         "--out", str(out), "--episodes", "60", "--reset-episodes", "60", "--no-progress",
+         "--require-success", "0.95"],
         capture_output=True, text=True, cwd=ROOT, timeout=1200,
         env={**os.environ, "MPLBACKEND": "Agg"})
     assert proc.returncode == 0, proc.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["system"] == "lunar_lander" and summary["preset"] == "small"
-    assert summary["sound"] is False  # empirical over-approximation of the pymunk simulator
-    assert summary["period"] == 9
-    assert summary["winning_states"] > 1.3 * summary["target_states"] > 0
-    assert summary["game_steps"] >= 3
-    cl = summary["closed_loop"]
-    assert cl["episodes"] == 60 and cl["success_rate"] >= 0.95
-    assert set(cl["failure_reasons"]) <= {"hard_landing", "outside_pad", "hull_contact"}
-    for name in ("controller.redax", "winning_set.png", "trajectories.png", "trace.png"):
+    assert summary["system"] == "lunar_lander" and summary["preset"] == "tiny"
+    assert summary["sound"] is True  # interval enclosure of the identified model
+    assert "identified free-flight model" in summary["abstraction"]["soundness"]
+    assert summary["period"] == 9 and summary["fixed_point"]
+    assert summary["winning_states"] > 1.2 * summary["target_states"] > 0
+    assert summary["closed_loop"]["episodes"] == 60
+    assert summary["closed_loop"]["success_rate"] >= 0.95
+    fr = summary["from_reset"]
+    assert set(fr) >= {"episodes", "winning_starts", "successes", "success_rate", "reasons"}
+    assert fr["episodes"] == 60 and fr["winning_starts"] >= 45
+    assert fr["success_rate"] >= 0.95 and fr["reasons"].get("landed") == fr["successes"]
+    for name in ("controller.redax", "winning_set.png", "trajectories.png", "landings.png",
+                 "trace.png"):
         assert (out / name).stat().st_size > 1000
