@@ -198,3 +198,80 @@ def coarsen_cover(sys: System, var: str, bits: int) -> Callable[[set[State]], se
         return {s for s in win if all(t in win for t in group(s))}
 
     return shrink
+
+
+# ------------------------------------------------------------------------------ automata
+def product_system(sys: System, automaton, labels: dict[str, set[State]], var: str = "q"
+                   ) -> System:
+    """The explicit product with a deterministic automaton: states `(s, q)` (q an index), and
+    `succ((s, q), u) = {(t, δ(q, v(t))) : t in succ(s, u)}` (a blocking input still blocks)."""
+    from redax.product import automaton_space, declare_automaton
+
+    declare_automaton(sys.mgr, automaton, var)
+    space = automaton_space(automaton)
+
+    def delta(q: int, t: State) -> int:
+        val = {lab: t in labels[lab] for lab in automaton.labels}
+        return automaton.index(automaton.step(automaton.states[q], val))
+
+    succ = {}
+    for (s, u), nxt in sys.succ.items():
+        for q in range(len(automaton.states)):
+            succ[((*s, q), u)] = frozenset((*t, delta(q, t)) for t in nxt)
+    return System(sys.mgr, {**sys.states, var: space}, {**sys.nexts, var: var + "_next"},
+                  sys.controls, {**sys.bits, var: space.num_bits}, succ)
+
+
+def start_state(automaton, labels: dict[str, set[State]], s: State) -> int:
+    """`δ(q_init, v(s))` as an index."""
+    val = {lab: s in labels[lab] for lab in automaton.labels}
+    return automaton.index(automaton.step(automaton.initial, val))
+
+
+def solve_buchi(sys: System, accepting: set[State]) -> Solution:
+    """`νZ. μY. (B & pre(Z)) | pre(Y)` with the reach game's controller of the last inner game,
+    whose target states (level 0) allow the inputs that keep the state in Z."""
+    win = set(sys.state_cells)
+    while True:
+        target = accepting & {s for s, _ in _pairs(sys, win)}
+        sol = solve_reach(sys, target) if target else None
+        new = win & sol.winning if sol else set()
+        if new == win:
+            break
+        win = new
+    if not win:
+        return Solution(set(), {}, {}, [])
+    keep = _pairs(sys, win)
+    allowed = {s: ({u for (s2, u) in keep if s2 == s} if sol.level[s] == 0 else sol.allowed[s])
+               for s in win}
+    return Solution(win, {s: sol.level[s] for s in win}, allowed, sol.basins)
+
+
+def solve_cobuchi(sys: System, stay: set[State]) -> Solution:
+    """`μY. νZ. (C & pre(Z)) | pre(Y)`; a state of rank j allows the inputs into `Y_j` and, in
+    C, those keeping it in the inner fixed point."""
+    win: set[State] = set()
+    level: dict[State, int] = {}
+    allowed: dict[State, set[State]] = {}
+    basins: list[set[State]] = []
+    while True:
+        down = _pairs(sys, win)
+        exits = {s for s, _ in down}
+        z = (stay | exits) & set(sys.state_cells)
+        while True:
+            nz = z & ((stay & {s for s, _ in _pairs(sys, z)}) | exits)
+            if nz == z:
+                break
+            z = nz
+        new = win | z
+        if new == win:
+            break
+        keep = _pairs(sys, z)
+        for s in new - win:
+            level[s] = len(basins)
+            allowed[s] = {u for (s2, u) in down if s2 == s}
+            if s in stay:
+                allowed[s] |= {u for (s2, u) in keep if s2 == s}
+        basins.append(new)
+        win = new
+    return Solution(win, level, allowed, basins)
