@@ -5,10 +5,15 @@
 - `HoldAction`: one controller step = `period` environment steps (zero-order hold).
 - `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs and their report.
 - `plot_validation`: trajectories over the winning set.
+- `AutomatonPolicy`, `run_automaton`, `AutomatonReport`, `plot_automaton_runs`: the same for
+  controllers with memory (automaton objectives); the shield takes them too.
 
 Imports redax, numpy and gymnasium (never the environments).
 """
 
+from controllers.automaton_loop import AutomatonReport, run_automaton
+from controllers.automaton_plots import plot_automaton_runs
+from controllers.automaton_policy import AutomatonPolicy
 from controllers.hold import HoldAction
 from controllers.plots import plot_validation
 from controllers.policy import ControllerPolicy
@@ -16,6 +21,7 @@ from controllers.shield import ControllerShield
 from controllers.validate import Failure, ValidationReport, sample_winning, validate
 
 __all__ = [
+    "AutomatonPolicy", "AutomatonReport", "plot_automaton_runs", "run_automaton",
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
     "plot_validation", "sample_winning", "validate",
 ]

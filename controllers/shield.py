@@ -13,6 +13,10 @@ was outside the winning set or the domain: nothing is allowed there, the action 
 unless `on_outside="raise"`). `interventions` counts them in the episode, `total_interventions`
 over the wrapper's life.
 
+With an `AutomatonController` (or `AutomatonPolicy`) the shield carries the automaton state: it
+resets the memory with the environment and reads every observation, so `A(c)` is the set allowed
+at the current cell and automaton state.
+
 `discrete=True` exposes `Discrete(len(policy.inputs))` instead: the agent picks an input by
 index (an RL-friendly action space), replaced by the nearest allowed one when not allowed.
 """
@@ -24,8 +28,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from controllers.automaton_policy import AutomatonPolicy
 from controllers.policy import ActionMap, ControllerPolicy, ObsMap
 from redax import ControllerError, MemorylessController
+from redax.memory import AutomatonController
 
 
 class ControllerShield(gym.Wrapper):
@@ -36,14 +42,18 @@ class ControllerShield(gym.Wrapper):
     a proposed action counts as the allowed one (it is then applied exactly).
     """
 
-    def __init__(self, env: gym.Env, controller: MemorylessController | ControllerPolicy,
+    def __init__(self, env: gym.Env, controller: MemorylessController | ControllerPolicy
+                 | AutomatonController | AutomatonPolicy,
                  obs_map: ObsMap = None, action_map: ActionMap = None, *,
                  discrete: bool = False, on_outside: str = "pass", tol: float = 1e-9) -> None:
         super().__init__(env)
         if on_outside not in ("pass", "raise"):
             raise ControllerError(f"on_outside must be 'pass' or 'raise', got {on_outside!r}")
-        if isinstance(controller, ControllerPolicy):
+        if isinstance(controller, ControllerPolicy | AutomatonPolicy):
             self.policy = controller
+        elif isinstance(controller, AutomatonController):
+            self.policy = AutomatonPolicy(controller, obs_map, action_map, choice="first",
+                                          action_space=env.action_space)
         else:
             self.policy = ControllerPolicy(controller, obs_map, action_map, choice="first",
                                            action_space=env.action_space)
@@ -67,6 +77,9 @@ class ControllerShield(gym.Wrapper):
         """Reset the environment and the episode's intervention count."""
         obs, info = self.env.reset(seed=seed, options=options)
         self._obs = np.array(obs, dtype=float, copy=True)
+        if isinstance(self.policy, AutomatonPolicy):
+            self.policy.reset()
+            self.policy.observe(self._obs)
         self.interventions = 0
         info = dict(info)
         info["shield"] = {"winning": bool(len(self.policy.allowed_indices(self._obs)))}
@@ -107,6 +120,8 @@ class ControllerShield(gym.Wrapper):
         applied, record = self.shielded(action)
         obs, reward, terminated, truncated, info = self.env.step(applied.astype(self._dtype))
         self._obs = np.array(obs, dtype=float, copy=True)
+        if isinstance(self.policy, AutomatonPolicy):
+            self.policy.observe(self._obs)
         if record["intervened"]:
             self.interventions += 1
             self.total_interventions += 1

@@ -100,7 +100,8 @@ class DubinsEnv(FrameRendering, gym.Env):
 
     Constructor options:
         target: ``(2, 2)`` box over ``(px, py)`` (any theta) or ``(3, 2)`` box over the state;
-            default ``[-0.4, 0.4]^2``.
+            default ``[-0.4, 0.4]^2``; ``None``: no target (a run ends only at the border, an
+            obstacle or the time limit, e.g. for a patrol).
         obstacles: sequence of ``(2, 2)`` boxes over ``(px, py)``; default none.
         initial_state: ``None`` (uniform over the domain minus target and obstacles), a
             ``(3, 2)`` box sampled uniformly (again avoiding target and obstacles), or a callable
@@ -125,7 +126,7 @@ class DubinsEnv(FrameRendering, gym.Env):
     def __init__(
         self,
         render_mode: str | None = None,
-        target: Sequence[Sequence[float]] | np.ndarray = ((-0.4, 0.4), (-0.4, 0.4)),
+        target: Sequence[Sequence[float]] | np.ndarray | None = ((-0.4, 0.4), (-0.4, 0.4)),
         obstacles: Sequence[Sequence[Sequence[float]]] = (),
         initial_state: Sequence[Sequence[float]] | Callable[[np.random.Generator], Any]
         | None = None,
@@ -137,10 +138,12 @@ class DubinsEnv(FrameRendering, gym.Env):
                                 f"or None, got {render_mode!r}")
         self.render_mode = render_mode
         self.simulator = DubinsSimulator(length)
-        tgt = np.asarray(target, dtype=np.float64)
-        if tgt.shape == (2, 2):
-            tgt = np.vstack([tgt, DOMAIN[2:]])
-        self.target = _box("target", tgt, 3)
+        self.target: np.ndarray | None = None
+        if target is not None:
+            tgt = np.asarray(target, dtype=np.float64)
+            if tgt.shape == (2, 2):
+                tgt = np.vstack([tgt, DOMAIN[2:]])
+            self.target = _box("target", tgt, 3)
         self.obstacles = np.array(
             [_box(f"obstacles[{i}]", ob, 2) for i, ob in enumerate(obstacles)]
         ).reshape(-1, 2, 2)
@@ -215,7 +218,8 @@ class DubinsEnv(FrameRendering, gym.Env):
             return "out_of_domain"
         if _in_boxes(state, self.obstacles):
             return "obstacle"
-        if np.all((self.target[:, 0] <= state) & (state <= self.target[:, 1])):
+        if self.target is not None and np.all((self.target[:, 0] <= state)
+                                              & (state <= self.target[:, 1])):
             return "target"
         return None
 
@@ -252,7 +256,9 @@ class DubinsEnv(FrameRendering, gym.Env):
 
     def _draw_frame(self) -> np.ndarray:
         canvas = Canvas(400, 400, (-2.0, 2.0), (-2.0, 2.0), background=(250, 250, 250))
-        canvas.box(self.target[0], self.target[1], fill=(170, 225, 170), outline=(40, 140, 40))
+        if self.target is not None:
+            canvas.box(self.target[0], self.target[1], fill=(170, 225, 170),
+                       outline=(40, 140, 40))
         for ob in self.obstacles:
             canvas.box(ob[0], ob[1], fill=(225, 160, 160), outline=(160, 40, 40))
         path = np.array(self._trajectory)[:, :2]

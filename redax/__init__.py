@@ -1,6 +1,7 @@
 """redax: abstraction-based control synthesis with relational interfaces over BDDs."""
 
 from redax.abstraction import InterfaceSpec, abstract
+from redax.automaton import Automaton, Guard, patrol, persistence, sequence
 from redax.bdd import Manager
 from redax.checkpoint import Checkpoint, GameCheckpoint, load_game_checkpoint
 from redax.distbuild import build_in_workers
@@ -21,6 +22,9 @@ from redax.errors import (
 )
 from redax.interface import Interface
 from redax.interval import Interval
+from redax.memory import AutomatonController
+from redax.objectives import ObjectiveResult, solve
+from redax.omega import BuchiGame, CoBuchiGame
 from redax.ops import (
     coarsen,
     compose,
@@ -37,9 +41,17 @@ from redax.ops import (
 )
 from redax.overapprox import Empirical, GrowthBound, SoundBox
 from redax.parallel import LocalPool, open_executor
-from redax.persist import load_controller, load_interface, save_controller, save_interface
+from redax.persist import (
+    load_automaton_controller,
+    load_controller,
+    load_interface,
+    save_automaton_controller,
+    save_controller,
+    save_interface,
+)
 from redax.pipeline import NodeBudget, abstract_problem, node_schedule, predecessor, synthesize
 from redax.problem import Problem, declare_by_sharing
+from redax.product import Product, declare_automaton, obstacle
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
@@ -59,6 +71,9 @@ from redax.synthesis import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "Automaton", "AutomatonController", "BuchiGame", "CoBuchiGame", "Guard", "ObjectiveResult",
+    "Product", "declare_automaton", "load_automaton_controller", "obstacle", "patrol",
+    "persistence", "save_automaton_controller", "sequence", "solve",
     "BDDMemoryError", "Checkpoint", "CoarseningPre", "CompositionError", "ControlPre",
     "ControllerError", "DecompCPre", "DiscreteSet", "DynamicCover", "EmbeddedGrid", "Empirical",
     "Exhaustive", "FixedCover", "GameCheckpoint", "GameResult", "GrowthBound", "Interface",

@@ -217,6 +217,14 @@ def _jsonable(obj: Any) -> Any:
 def save_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> None:
     """Save a `MemorylessController`: its allowed pairs, its basins, spaces and precisions, plus
     `extra` metadata (how the abstraction was made, the game, the environment it is for)."""
+    roots, payload = _controller_parts(controller)
+    payload["extra"] = _jsonable(extra)
+    variables = {**controller.states, **controller.controls}
+    write_bundle(path, controller.mgr, Bundle("controller", roots, variables, payload))
+
+
+def _controller_parts(controller: Any) -> tuple[dict[str, Node], dict[str, Any]]:
+    """The BDD roots and the payload of a `MemorylessController`."""
     roots = {"allowed": controller.allowed}
     roots.update({f"level_{k}": z for k, z in enumerate(controller.levels)})
     payload = {
@@ -226,24 +234,60 @@ def save_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> N
         "levels": len(controller.levels),
         "game": controller.kind,
         "sound": bool(controller.sound),
-        "extra": _jsonable(extra),
     }
-    variables = {**controller.states, **controller.controls}
-    write_bundle(path, controller.mgr, Bundle("controller", roots, variables, payload))
+    return roots, payload
+
+
+def _controller_from(mgr: Manager, b: Bundle) -> Any:
+    """The `MemorylessController` of a bundle written from `_controller_parts`."""
+    from redax.controller import MemorylessController
+
+    p = b.payload
+    states = {n: b.variables[n] for n in p["states"]}
+    controls = {n: b.variables[n] for n in p["controls"]}
+    levels = [b.roots[f"level_{k}"] for k in range(int(p["levels"]))]
+    return MemorylessController(mgr, states, controls, p["prec"], b.roots["allowed"], levels,
+                                p["game"], p["sound"])
 
 
 def load_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
     """Load a controller saved by `save_controller`; its `extra` metadata is in `.meta`."""
-    from redax.controller import MemorylessController
-
     mgr, b = read_bundle(path, mgr, kind="controller")
+    try:
+        ctrl = _controller_from(mgr, b)
+    except KeyError as exc:
+        raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
+    ctrl.meta = b.payload.get("extra", {})
+    return ctrl
+
+
+# ------------------------------------------------------------------------------------ with memory
+def save_automaton_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> None:
+    """Save an `AutomatonController`: its product controller (as `save_controller`), the
+    automaton, the automaton variable and the labels (BDD roots), plus `extra` metadata."""
+    product = controller.product
+    roots, payload = _controller_parts(product)
+    roots.update({f"label_{n}": s.pred for n, s in controller.labels.items()})
+    payload.update(automaton=controller.automaton.to_dict(), var=controller.var,
+                   labels={n: {"inputs": list(s.inputs), "prec": s.prec}
+                           for n, s in controller.labels.items()}, extra=_jsonable(extra))
+    variables = {**product.states, **product.controls}
+    write_bundle(path, product.mgr, Bundle("automaton-controller", roots, variables, payload))
+
+
+def load_automaton_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
+    """Load a controller saved by `save_automaton_controller` (its `extra` in `.meta`)."""
+    from redax.automaton import Automaton
+    from redax.memory import AutomatonController
+
+    mgr, b = read_bundle(path, mgr, kind="automaton-controller")
     p = b.payload
     try:
-        states = {n: b.variables[n] for n in p["states"]}
-        controls = {n: b.variables[n] for n in p["controls"]}
-        levels = [b.roots[f"level_{k}"] for k in range(int(p["levels"]))]
-        ctrl = MemorylessController(mgr, states, controls, p["prec"], b.roots["allowed"], levels,
-                                    p["game"], p["sound"])
+        labels = {n: Interface(mgr, {x: b.variables[x] for x in d["inputs"]}, {},
+                               b.roots[f"label_{n}"], bits=d["prec"])
+                  for n, d in p["labels"].items()}
+        ctrl = AutomatonController(_controller_from(mgr, b), Automaton.from_dict(p["automaton"]),
+                                   labels, p["var"])
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
     ctrl.meta = p.get("extra", {})
