@@ -167,12 +167,11 @@ class _Game:
                 if time_budget is not None and time.perf_counter() - t_start > time_budget:
                     interrupted, reason = True, f"time budget of {time_budget} s exhausted"
                     break
-        except KeyboardInterrupt:
-            interrupted, reason = True, "KeyboardInterrupt"
-        except Exception as exc:
-            if not is_memory_error(exc):
+        except (KeyboardInterrupt, Exception) as exc:
+            reason = interruption(exc)
+            if reason is None:
                 raise
-            interrupted, reason = True, f"BDD memory cap hit: {exc}"
+            interrupted = True
         finally:
             if bar is not None:
                 bar.close()
@@ -342,6 +341,14 @@ class SafetyGame(_Game):
     def _controller(self, state, z: Node, sound: bool) -> MemorylessController:
         allowed = self.mgr.false if state is None else state & z
         return self._controller_of(allowed, [z], sound)
+
+
+def interruption(exc: BaseException) -> str | None:
+    """Why `exc` interrupts a game (KeyboardInterrupt, CUDD's memory cap); None when it is
+    not an interruption (the caller raises it again)."""
+    if isinstance(exc, KeyboardInterrupt):
+        return "KeyboardInterrupt"
+    return f"BDD memory cap hit: {exc}" if is_memory_error(exc) else None
 
 
 def _bar(progress: bool, steps: int | None, kind: str):

@@ -26,7 +26,15 @@ from collections.abc import Callable
 
 from redax.bdd import Node, is_memory_error
 from redax.controller import MemorylessController
-from redax.games import GameResult, IterationRecord, ReachGame, SafetyGame, _bar, _Game
+from redax.games import (
+    GameResult,
+    IterationRecord,
+    ReachGame,
+    SafetyGame,
+    _bar,
+    _Game,
+    interruption,
+)
 from redax.interface import Interface
 from redax.predecessors import Predecessor
 
@@ -73,12 +81,11 @@ class _Nested(_Game):
                 if time_budget is not None and time.perf_counter() - t_start > time_budget:
                     interrupted, reason = True, f"time budget of {time_budget} s exhausted"
                     break
-        except KeyboardInterrupt:
-            interrupted, reason = True, "KeyboardInterrupt"
-        except Exception as exc:
-            if not is_memory_error(exc):
+        except (KeyboardInterrupt, Exception) as exc:
+            reason = interruption(exc)
+            if reason is None:
                 raise
-            interrupted, reason = True, f"BDD memory cap hit: {exc}"
+            interrupted = True
         finally:
             if bar is not None:
                 bar.close()
