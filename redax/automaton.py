@@ -53,8 +53,9 @@ class Guard:
         while pos < len(text.rstrip()):
             m = _TOKEN.match(text, pos)
             if m is None:
-                raise SynthesisError(f"guard {text!r}: unexpected character at position {pos}: "
-                                     f"{text[pos:].strip()[:1]!r}")
+                at = len(text) - len(text[pos:].lstrip())
+                raise SynthesisError(f"guard {text!r}: unexpected character at position {at}: "
+                                     f"{text[at]!r}")
             tokens.append(m.group("name") or m.group("op"))
             pos = m.end()
         parser = _Parser(text, tokens)
