@@ -39,7 +39,7 @@ def _boxes(ax: Any, regions: Mapping[str, Box2], obstacles: Sequence[Box2], lege
 def plot_automaton_runs(report: AutomatonReport, controller: AutomatonController,
                         regions: Mapping[str, Box2], obstacles: Sequence[Box2] = (),
                         xvar: str = "px", yvar: str = "py", path: str | None = None,
-                        title: str = "", shown: int = 30) -> Any:
+                        title: str = "", shown: int = 12) -> Any:
     """Draw `shown` runs over the regions (left) and the first run coloured by automaton state
     (right); save a PNG to `path` when given. Returns the figure."""
     plt = _pyplot()

@@ -101,6 +101,22 @@ def test_terminations() -> None:
     assert terminated and info["reason"] == "out_of_domain" and not info["success"]
 
 
+def test_without_a_target_only_the_border_and_obstacles_end_a_run() -> None:
+    env = DubinsEnv(target=None, obstacles=[((1.0, 1.5), (-0.5, 0.5))])
+    straight = np.array([1.0, 0.0])
+    env.reset(options={"state": [-1.0, 0.0, 0.0]})  # through the default target box
+    results = [env.step(straight) for _ in range(4)]
+    assert [r[2] for r in results] == [False, False, False, True]
+    assert results[-1][4] == {"success": False, "reason": "obstacle"}
+    frame = DubinsEnv(target=None, render_mode="rgb_array")
+    frame.reset(seed=0)
+    assert frame.render().shape == (400, 400, 3)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(gym.make("redax/Dubins-v0", target=None).unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
 def test_initial_state_distribution_options() -> None:
     env = DubinsEnv(obstacles=[((-2.0, 0.0), (-2.0, 2.0))])
     env.reset(seed=1)
