@@ -7,10 +7,15 @@
   set and their report; `validate_from_reset`: runs from the environment's own `reset()`.
 - `plot_validation`: trajectories over the winning set; `plot_landings`: lander flights over the
   ground and the pad.
+- `AutomatonPolicy`, `run_automaton`, `AutomatonReport`, `plot_automaton_runs`: the same for
+  controllers with memory (automaton objectives); the shield takes them too.
 
 Imports redax, numpy and gymnasium (never the environments).
 """
 
+from controllers.automaton_loop import AutomatonReport, run_automaton
+from controllers.automaton_plots import plot_automaton_runs
+from controllers.automaton_policy import AutomatonPolicy
 from controllers.hold import HoldAction
 from controllers.plots import plot_landings, plot_validation
 from controllers.policy import ControllerPolicy
@@ -24,6 +29,7 @@ from controllers.validate import (
 )
 
 __all__ = [
+    "AutomatonPolicy", "AutomatonReport", "plot_automaton_runs", "run_automaton",
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
     "plot_landings", "plot_validation", "sample_winning", "validate", "validate_from_reset",
 ]
