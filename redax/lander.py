@@ -13,8 +13,9 @@ The vertical interfaces read no angle: theta ranges over its domain, where cos(t
 The objective is a landing. The abstraction is free flight, so its height `py` extends below the
 ground (`py < 0`, where the feet touch it): a step that ends there touched down during the step.
 The target is touchdown in the pad's middle (`|px| <= .11`, the feet 0.067 further out, the pad
-0.2), upright and slow (`|vx| <= .14`, `|theta|, |omega| <= .19`); the domain bounds the descent
-speed (`vy >= -.44`), so every touchdown is below the environment's crash speed of 0.5. From
+0.2), nearly upright and slow (`|vx| <= .19`, `|theta|, |omega| <= .31`); the domain bounds the
+descent speed (`vy >= -.44`), so every touchdown is below the environment's crash speed of 0.5
+(`hypot(.19, .44) = .48`). From
 every such state just above the ground, the environment lands (both legs on the pad, at rest)
 with the engines off. Below-ground states outside the target are crashes: the game avoids them
 (its safe set is `py >= 0` and the target).
@@ -45,9 +46,8 @@ STATES = ("px", "py", "vx", "vy", "theta", "omega")
 # the target's edges are faces and no row of cells is lost to rounding at an edge.
 LANDING_REGION = {"px": (-0.5, 0.5), "py": (-0.1875, 1.3125), "vx": (-0.5, 0.5),
                   "vy": (-0.4375, 0.5625), "theta": (-0.5, 0.5), "omega": (-0.5, 0.5)}
-LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375),
-                  "vx": (-0.140625, 0.140625), "theta": (-0.1875, 0.1875),
-                  "omega": (-0.1875, 0.1875)}
+LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.1875, 0.1875),
+                  "theta": (-0.3125, 0.3125), "omega": (-0.3125, 0.3125)}
 IDLE = {"u1": 0, "u2": 0.0}
 """Engines off: the controls a policy falls back to outside its winning set."""
 
