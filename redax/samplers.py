@@ -77,8 +77,10 @@ class Exhaustive:
 class ShiftedGrids:
     """Two coarse grids of double-width cells, the second shifted by half a coarse cell.
 
-    Along a cover of m cells the first grid holds cells {2k, 2k+1}, the second {2k+1, 2k+2}
-    (wrapping on periodic covers; interior only otherwise). Every fine cell is the intersection
+    Along a cover of m cells the first grid holds cells {2k, 2k+1} (and {m-1} alone when m is
+    odd), so it covers every cell; the second holds {2k+1, 2k+2} (wrapping on periodic covers;
+    interior only otherwise). Every combination of fine cells lies in a sample of the first
+    grid, and every fine cell is the intersection
     of one cell of each grid (or, at a non-periodic edge, a first-grid cell minus the second
     grid), so shared refinement recovers the fine grid. Axes of fewer than 4 cells and discrete
     axes are traversed cell by cell in both grids.
@@ -94,7 +96,7 @@ class ShiftedGrids:
                 first.append(_singletons(m))
                 second.append(_singletons(m))
                 continue
-            k = np.arange(m // 2, dtype=np.int64)
+            k = np.arange((m + 1) // 2, dtype=np.int64)
             first.append(np.stack([2 * k, np.minimum(2 * k + 1, m - 1)], axis=1))
             if a.periodic:
                 starts = np.arange(1, m, 2, dtype=np.int64)

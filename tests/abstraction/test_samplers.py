@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax import DynamicCover, EmbeddedGrid, Exhaustive, RandomBoxes, ShiftedGrids, SpaceError
+from redax import (
+    DynamicCover,
+    EmbeddedGrid,
+    Exhaustive,
+    FixedCover,
+    RandomBoxes,
+    ShiftedGrids,
+    SpaceError,
+)
 from redax.samplers import Axis
 
 
@@ -29,6 +39,42 @@ def test_shifted_grids_separate_every_fine_cell_in_one_dimension(bits, periodic)
         for s in samples:
             region = region & s if j in s else region - s
         assert region == {j}
+
+
+@st.composite
+def sampler_axes(draw) -> Axis:
+    """An axis of any cell count and periodicity: dynamic, fixed (odd counts too) or points."""
+    kind = draw(st.sampled_from(["dynamic", "fixed", "grid"]))
+    periodic = draw(st.booleans())
+    if kind == "dynamic":
+        return Axis("x", DynamicCover(0.0, 1.0, periodic=periodic), draw(st.integers(0, 4)))
+    if kind == "fixed":
+        bins = draw(st.integers(1, 11))
+        space = FixedCover(0.0, 1.0, bins=bins, periodic=periodic and bins % 2 == 0)
+        return Axis("x", space, space.num_bits)
+    grid = EmbeddedGrid(draw(st.integers(1, 4)), 0.0, 1.0)
+    return Axis("u", grid, grid.num_bits)
+
+
+@settings(max_examples=60)
+@given(st.lists(sampler_axes(), min_size=1, max_size=3))
+def test_shifted_grids_cover_every_combination_of_fine_cells(axes):
+    lo, hi = ShiftedGrids().ranges(axes)
+    covered: set[tuple[int, ...]] = set()
+    for row_lo, row_hi in zip(lo, hi, strict=True):
+        per_axis = [sorted(cells_of(p, q, a.ncells))
+                    for p, q, a in zip(row_lo, row_hi, axes, strict=True)]
+        covered.update(itertools.product(*per_axis))
+    assert covered == set(itertools.product(*[range(a.ncells) for a in axes]))
+
+
+def test_shifted_grids_cover_the_upper_edge_of_an_odd_axis():
+    """The issue's example: 4 x 5 cells, (0, 4) and (3, 4) were in no sample."""
+    axes = [Axis("x", DynamicCover(0, 1), 2), Axis("y", FixedCover(0, 1, bins=5), 3)]
+    lo, hi = ShiftedGrids().ranges(axes)
+    cov = {(i, j) for a, b in zip(lo, hi, strict=True)
+           for i in range(a[0], b[0] + 1) for j in range(a[1], b[1] + 1)}
+    assert cov == {(i, j) for i in range(4) for j in range(5)}
 
 
 def test_shifted_grids_in_three_dimensions_need_about_a_quarter_of_the_cells():
