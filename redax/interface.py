@@ -4,6 +4,11 @@ An interface `F(i, o)` accepts an input assignment when some output satisfies it
 Blocking inputs are errors; output non-determinism is adversarial. A sink has no outputs (a set of
 inputs), a source no inputs. `false` blocks everywhere and is the bottom of the abstraction order.
 
+An interface holds valid codes only: every constructor conjoins its predicate with the valid
+codes of its variables (`valid()`: unused codes of a `FixedCover`, `EmbeddedGrid` or `DiscreteSet`
+are excluded), and the operators keep that (existential hiding, conjunction and the refinement
+of valid operands are valid again), so sets compare and count without masking.
+
 Each variable is held at a precision: a prefix of its bit-vector (dynamic covers) or all of its
 bits (fixed spaces). A predicate that does not read a variable's low bits is the union of the finer
 cells, so interfaces of different precisions over one manager mix freely.
@@ -37,7 +42,7 @@ def _precision(name: str, space: Space, nbits: int | None) -> int:
 
 
 class Interface:
-    """A predicate `pred` over the bits of `inputs` and `outputs` of manager `mgr`.
+    """A predicate `pred & valid()` over the bits of `inputs` and `outputs` of manager `mgr`.
 
     `bits` gives the precision of dynamic-cover variables; where it is missing, it is read off the
     predicate's support (the deepest bit the predicate depends on). Fixed spaces use their own.
@@ -93,8 +98,8 @@ class Interface:
         self.mgr = mgr
         self.inputs = inputs
         self.outputs = outputs
-        self.pred = pred
         self.prec = prec
+        self.pred = pred & self.valid()
         self.meta = dict(meta or {})
 
     @classmethod
@@ -112,13 +117,13 @@ class Interface:
     @classmethod
     def sink(cls, mgr: Manager, inputs: Mapping[str, Space], pred: Node | None = None,
              bits: Mapping[str, int] | None = None) -> Interface:
-        """A sink `(i, {})`: a set of inputs."""
+        """A sink `(i, {})`: the set of valid input cells where `pred` holds (all by default)."""
         return cls(mgr, inputs, {}, pred, bits)
 
     @classmethod
     def source(cls, mgr: Manager, outputs: Mapping[str, Space], pred: Node | None = None,
                bits: Mapping[str, int] | None = None) -> Interface:
-        """A source `({}, o)`: a set of outputs."""
+        """A source `({}, o)`: the set of valid output cells where `pred` holds."""
         return cls(mgr, {}, outputs, pred, bits)
 
     @staticmethod

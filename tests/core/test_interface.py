@@ -3,10 +3,22 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import small_spaces
 
-from redax import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Interface, Manager
+from redax import (
+    ControlPre,
+    DiscreteSet,
+    DynamicCover,
+    EmbeddedGrid,
+    FixedCover,
+    Interface,
+    Manager,
+    ReachAvoidGame,
+)
 from redax.bdd import bit_name, split_bit
-from redax.ops import nonblock, ohide
+from redax.ops import ihide, nonblock, ohide
 
 X = DynamicCover(0.0, 8.0)
 TH = DynamicCover(-np.pi, np.pi, periodic=True)
@@ -169,3 +181,41 @@ def test_results_take_the_finer_precision(mgr: Manager) -> None:
     z = Interface.box_sink(mgr, {"y": X}, {"y": (0, 3.5)}, bits={"y": 2})
     assert (fine >> z).prec == {"x": 3, "y": 3}
     assert nonblock(fine >> z).count() == 4
+
+
+# ------------------------------------------------------------------------------ valid codes only
+POINTS = {"k": DiscreteSet(5), "u": EmbeddedGrid(3, -1.0, 1.0)}
+
+
+@settings(max_examples=40)
+@given(small_spaces(max_bits=3), small_spaces(max_bits=3), st.floats(0.0, 1.0),
+       st.floats(0.0, 1.0), st.booleans())
+def test_every_constructor_holds_valid_codes_only(sx, sy, a, b, inner):
+    mgr = Manager()
+    (x, nx), (y, ny) = sx, sy
+    ins, outs = {"x": x, **POINTS}, {"y": y}
+    bits = {"x": nx, "y": ny}
+    box = (x.lb + min(a, b) * x.period, x.lb + max(a, b) * x.period)
+    out_box = {"y": (y.lb, y.ub)}
+    made = [Interface(mgr, ins, outs, bits=bits), Interface.sink(mgr, ins, bits={"x": nx}),
+            Interface.source(mgr, outs, bits={"y": ny}),
+            Interface.box_sink(mgr, ins, {"x": box}, bits, inner=inner),
+            Interface.box_source(mgr, outs, out_box, bits),
+            Interface.io_box(mgr, ins, outs, {"x": box}, out_box, bits)]
+    for f in made:
+        assert (f.pred & ~f.valid()) == mgr.false, f
+    sink = made[3]
+    for g in (sink | made[1], ihide("k", sink), nonblock(made[5])):
+        assert (g.pred & ~g.valid()) == mgr.false, g
+
+
+def test_a_target_inside_a_safe_set_built_from_valid_codes_is_accepted(mgr: Manager) -> None:
+    """The issue's example: box_sink was true on the unused codes of a FixedCover."""
+    fx = FixedCover(0.0, 3.0, 3)
+    st_ = {"x": fx, "y": fx}
+    f = Interface(mgr, {"x": fx, "y": fx, "u": DiscreteSet(2)}, {"x_next": fx, "y_next": fx})
+    cpre = ControlPre(f, [("x", "x_next"), ("y", "y_next")], ["u"])
+    target = Interface.box_sink(mgr, st_, {"x": (0.0, 1.0)}, inner=True)
+    safe = Interface.sink(mgr, st_, Interface.sink(mgr, st_).valid())
+    assert target.count() == 3 and mgr.count(target.pred, 4) == 3
+    assert ReachAvoidGame(cpre, target, safe).run(progress=False).winning.count() == 3
