@@ -8,10 +8,13 @@
 - `EmbeddedGrid(num, lb, ub)`: `num` evenly spaced points of [lb, ub] (e.g. control inputs).
 - `DiscreteSet(n)`: the integers 0..n-1.
 
-Cells are half-open `[lb + i w, lb + (i + 1) w)`, the last one closed on non-periodic spaces, so a
-point lies in exactly one cell and `index` is monotone in the point: the over-approximation of a
-box (all cells that meet it) is the index range from the cell of its lower end to the cell of its
-upper end.
+Cell i of a cover by m cells is bounded by the faces `f(i) = min(lb + i ((ub - lb) / m), ub)`,
+`f(m) = ub`: one floating-point formula that both `cell_bounds` and `index` use, so a point lies
+in the closed box of its own cell exactly. `index(v)` is the last cell with `f(i) <= v`, i.e. cells
+are half-open `[f(i), f(i + 1))`, the last one closed on non-periodic spaces: a point lies in
+exactly one cell and `index` is monotone in the point. Boxes become sets of cells by one of three
+rules (`box2bdd`): the cells holding a point of the box, the cells whose closed box meets it
+(avoided sets), or the cells inside it.
 """
 
 from __future__ import annotations
@@ -32,17 +35,6 @@ Box = tuple[float, float]
 
 def _ceil_log2(n: int) -> int:
     return 0 if n <= 1 else int(math.ceil(math.log2(n)))
-
-
-def _split_cyclic(lo: int, hi: int, m: int) -> list[tuple[int, int]]:
-    """Index range lo..hi on a cycle of m cells (hi may run past m - 1) as ranges within 0..m-1."""
-    if hi - lo + 1 >= m:
-        return [(0, m - 1)]
-    lo_w = lo % m
-    hi_w = lo_w + (hi - lo)
-    if hi_w < m:
-        return [(lo_w, hi_w)]
-    return [(lo_w, m - 1), (0, hi_w - m)]
 
 
 class Space(ABC):
@@ -122,9 +114,10 @@ class Space(ABC):
 
     # -- sets --------------------------------------------------------------------------------
     @abstractmethod
-    def index_ranges(self, box: Box, nbits: int, inner: bool, clip: bool, name: str
-                     ) -> list[tuple[int, int]]:
-        """The element indices that meet (`inner=False`) or lie inside (`inner=True`) a box."""
+    def index_ranges(self, box: Box, nbits: int, inner: bool, clip: bool, name: str,
+                     closed: bool = False) -> list[tuple[int, int]]:
+        """The element indices whose cells lie inside a box (`inner`), whose closed boxes meet
+        it (`closed`), or that hold one of its points (neither: half-open cells)."""
 
     def _ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]]) -> Node:
         out = mgr.false
@@ -133,14 +126,20 @@ class Space(ABC):
         return out
 
     def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
-                inner: bool = False, clip: bool = False) -> Node:
-        """BDD over `name`'s bits of the cells meeting `box` (or inside it, with `inner`).
+                inner: bool = False, clip: bool = False, closed: bool = False) -> Node:
+        """BDD over `name`'s bits of the cells of the closed box `box`, by one of three rules:
+
+        - default: the cells holding a point of the box (half-open cells `[face_i, face_i+1)`,
+          the last one closed): what a point in the box can be quantized to;
+        - `closed`: the cells whose closed box meets the box, also those touching it at a face
+          from below (for avoided sets: obstacles, unsafe regions);
+        - `inner`: the cells whose closed box lies inside the box (targets, sample inputs).
 
         A box reaching outside a bounded space raises `OutOfDomainError` unless `clip` is set.
         Costs O(nbits) BDD operations: the set is built from index intervals, not cell by cell.
         """
         n = self.resolve_bits(nbits)
-        ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name)
+        ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name, closed)
         return self._ranges_bdd(mgr, mgr.bits(name, n), ranges)
 
     def space_bdd(self, mgr: Manager, name: str, nbits: int | None = None) -> Node:
@@ -181,10 +180,41 @@ class _Interval(Space):
         """Continuous cell coordinate: (v - lb) / (ub - lb) * m (monotone in v)."""
         return (v - self.lb) / (self.ub - self.lb) * m
 
+    def faces(self, idx: np.ndarray | int, m: int) -> np.ndarray:
+        """Face i of the cover by m cells: `min(lb + i * ((ub - lb) / m), ub)`, exactly ub at
+        i = m, and one period further per turn past m on periodic covers.
+
+        The one formula of both `cell_bounds` and `index`. It is non-decreasing in i, and at
+        m = 2^n the faces of a coarser precision are faces of the finer one (the division is
+        exact), so a prefix of a bit-vector names the union of the finer cells below it.
+        """
+        i = np.asarray(idx, dtype=np.int64)
+        turns, k = np.divmod(i, m)
+        face = np.minimum(self.lb + k * (self.period / m), self.ub) + turns * self.period
+        return np.where(i == m, self.ub, face)[()]
+
+    def _last_face(self, v: np.ndarray, m: int) -> np.ndarray:
+        """The largest i in 0..m with `faces(i) <= v`, for v in [lb, ub]: the float guess
+        floor(t(v)), checked against the faces and bisected where it is off."""
+        guess = np.clip(np.floor(self._t(v, m)), 0, m).astype(np.int64)
+        nxt = np.minimum(guess + 1, m)
+        ok = (self.faces(guess, m) <= v) & ((guess == m) | (self.faces(nxt, m) > v))
+        if np.all(ok):
+            return guess
+        lo = np.where(ok, guess, 0)  # invariant: faces(lo) <= v < faces(hi) (or hi = m + 1)
+        hi = np.where(ok, guess + 1, m + 1)
+        while np.any(hi - lo > 1):
+            mid = lo + (hi - lo) // 2
+            below = self.faces(np.minimum(mid, m), m) <= v
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return lo
+
     def _wrap(self, v: np.ndarray) -> np.ndarray:
-        """v moved into [lb, ub) by whole periods (a value rounding up to ub stays below it)."""
+        """v moved into [lb, ub) by whole periods; values already there are kept exactly."""
+        inside = (v >= self.lb) & (v < self.ub)
         w = self.lb + np.mod(v - self.lb, self.period)
-        return np.where(w >= self.ub, np.nextafter(self.ub, self.lb), w)
+        w = np.where(w >= self.ub, np.nextafter(self.ub, self.lb), w)
+        return np.where(inside, v, w)
 
     def _check_values(self, v: np.ndarray, name: str) -> None:
         if not np.all(np.isfinite(v)):
@@ -197,28 +227,50 @@ class _Interval(Space):
                 )
 
     def index(self, values, nbits=None, name="value"):
+        """The cell i with `faces(i) <= v <= faces(i + 1)` (the highest one on a face), after
+        wrapping on periodic covers: v lies in the closed box `cell_bounds(i)`, exactly."""
         n = self.resolve_bits(nbits)
         m = self.ncells(n)
         v = np.asarray(values, dtype=float)
         self._check_values(v, name)
         if self.periodic:
             v = self._wrap(v)
-        idx = np.floor(self._t(v, m)).astype(np.int64)
-        # after wrapping v lies in [lb, ub]; v == ub (or t rounding up to m) only arises from
-        # values a rounding error below lb + k * period, which belong to the last cell
-        return np.clip(idx, 0, m - 1)
+        return np.minimum(self._last_face(v, m), m - 1)
 
     def cell_bounds(self, idx, nbits=None):
-        n = self.resolve_bits(nbits)
-        w = self.period / self.ncells(n)
-        idx = np.asarray(idx, dtype=float)
-        return self.lb + idx * w, self.lb + (idx + 1) * w
+        """`(faces(i), faces(i + 1))` (past the last cell of a periodic cover: a period on)."""
+        m = self.ncells(self.resolve_bits(nbits))
+        i = np.asarray(idx, dtype=np.int64)
+        return self.faces(i, m), self.faces(i + 1, m)
 
     def bv2box(self, bv):
         lo, hi = self.cell_bounds(self.bv2index(bv), len(bv))
         return float(lo), float(hi)
 
-    def index_ranges(self, box, nbits, inner, clip, name):
+    def _first_face(self, a: float, m: int) -> int:
+        """The smallest i in 0..m with `faces(i) >= a`, for a in [lb, ub]."""
+        if a <= self.lb:
+            return 0
+        return int(self._last_face(np.nextafter(a, -math.inf), m)) + 1
+
+    def _piece(self, a: float, b: float, m: int, inner: bool, closed: bool
+               ) -> list[tuple[int, int]]:
+        """The cells of a box lb <= a <= b <= ub, within 0..m-1: inside it (`inner`), whose
+        closed box meets it (`closed`), or holding one of its points (half-open cells)."""
+        last_b = int(self._last_face(np.float64(b), m))  # cells i <= last_b start at or below b
+        if inner:
+            lo, hi = self._first_face(a, m), last_b - 1
+        elif closed:
+            lo, hi = max(self._first_face(a, m) - 1, 0), min(last_b, m - 1)
+        else:
+            lo, hi = min(int(self._last_face(np.float64(a), m)), m - 1), min(last_b, m - 1)
+        if self.periodic and not inner:  # ub and lb are one point of the circle
+            extra = [(0, 0)] if b == self.ub else []
+            extra += [(m - 1, m - 1)] if closed and a == self.lb else []
+            return ([(lo, hi)] if lo <= hi else []) + extra
+        return [(lo, hi)] if lo <= hi else []
+
+    def index_ranges(self, box, nbits, inner, clip, name, closed=False):
         a, b = box
         m = self.ncells(nbits)
         if not (math.isfinite(a) and math.isfinite(b)):
@@ -229,17 +281,11 @@ class _Interval(Space):
                 b += self.period
             if b - a >= self.period:
                 return [(0, m - 1)]
-            a_w = float(self._wrap(np.float64(a)))
-            b_u = a_w + (b - a)
-            if inner:
-                lo = math.ceil(self._t(a_w, m))
-                hi = math.floor(self._t(b_u, m)) - 1
-                return [] if hi < lo else _split_cyclic(lo, hi, m)
-            ia = int(self.index(a_w, nbits, name))
-            ib = int(self.index(b_u, nbits, name))
-            if b_u < self.ub:
-                return [(ia, ib)] if ib >= ia else [(0, m - 1)]
-            return [(ia, m - 1), (0, ib)] if ib < ia else [(0, m - 1)]
+            a_w, b_w = (float(self._wrap(np.float64(x))) for x in (a, b))
+            if b_w >= a_w:
+                return self._piece(a_w, b_w, m, inner, closed)
+            return (self._piece(a_w, self.ub, m, inner, closed)
+                    + self._piece(self.lb, b_w, m, inner, closed))
         if b < a:
             raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
         if a < self.lb or b > self.ub:
@@ -250,11 +296,7 @@ class _Interval(Space):
             a, b = max(a, self.lb), min(b, self.ub)
             if b < a:
                 return []
-        if inner:
-            lo = math.ceil(self._t(a, m))
-            hi = m - 1 if b >= self.ub else math.floor(self._t(b, m)) - 1
-            return [(lo, hi)] if lo <= hi else []
-        return [(int(self.index(a, nbits, name)), int(self.index(b, nbits, name)))]
+        return self._piece(a, b, m, inner, closed)
 
 
 @dataclass(frozen=True)
@@ -382,10 +424,15 @@ class EmbeddedGrid(Space):
     def step(self) -> float:
         return (self.ub - self.lb) / (self.num - 1) if self.num > 1 else 0.0
 
+    def point(self, idx: np.ndarray | int) -> np.ndarray:
+        """Point i: `lb + i * step`, exactly ub at i = num - 1 (as `np.linspace`)."""
+        i = np.asarray(idx, dtype=np.int64)
+        return np.where(i == self.num - 1, self.ub, self.lb + i * self.step)[()]
+
     @property
     def points(self) -> np.ndarray:
         """All points of the grid, in index order."""
-        return np.linspace(self.lb, self.ub, self.num)
+        return self.point(np.arange(self.num))
 
     def _tol(self) -> float:
         return 1e-9 * max(abs(self.lb), abs(self.ub), self.step, 1.0)
@@ -404,14 +451,14 @@ class EmbeddedGrid(Space):
         return np.clip(np.rint((v - self.lb) / self.step), 0, self.num - 1).astype(np.int64)
 
     def cell_bounds(self, idx, nbits=None):
-        p = self.lb + np.asarray(idx, dtype=float) * self.step
+        p = self.point(idx)
         return p, p
 
     def bv2box(self, bv):
-        p = float(self.points[self.bv2index(bv)])
+        p = float(self.point(self.bv2index(bv)))
         return p, p
 
-    def index_ranges(self, box, nbits, inner, clip, name):
+    def index_ranges(self, box, nbits, inner, clip, name, closed=False):
         a, b = box
         if b < a:
             raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
@@ -467,7 +514,7 @@ class DiscreteSet(Space):
         k = float(self.bv2index(bv))
         return k, k
 
-    def index_ranges(self, box, nbits, inner, clip, name):
+    def index_ranges(self, box, nbits, inner, clip, name, closed=False):
         a, b = box
         if b < a:
             raise OutOfDomainError(f"box of {name} [{a}, {b}] is empty (lower end above upper end)")
