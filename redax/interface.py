@@ -129,8 +129,10 @@ class Interface:
     @staticmethod
     def box_pred(mgr: Manager, spaces: Mapping[str, Space], box: Mapping[str, Box],
                  bits: Mapping[str, int] | None = None, inner: bool = False,
-                 clip: bool = False) -> Node:
-        """Conjunction over the variables of `box` of their interval BDDs (over- or under-)."""
+                 clip: bool = False, closed: bool = False) -> Node:
+        """Conjunction over the variables of `box` of their interval BDDs, by `Space.box2bdd`'s
+        rule: the cells holding a point of the box (default), whose closed box meets it
+        (`closed`), or that lie inside it (`inner`). Unnamed variables are free (any code)."""
         bits = bits or {}
         unknown = set(box) - set(spaces)
         if unknown:
@@ -141,21 +143,23 @@ class Interface:
             mgr.register(name, space)
             n = _precision(name, space, bits.get(name))
             mgr.ensure_bits(name, n)
-            pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip)
+            pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip, closed=closed)
         return pred
 
     @classmethod
     def box_sink(cls, mgr: Manager, inputs: Mapping[str, Space], box: Mapping[str, Box],
                  bits: Mapping[str, int] | None = None, inner: bool = False,
-                 clip: bool = False) -> Interface:
-        """The sink of grid cells meeting a box (inside it, with `inner`); unnamed vars are free."""
-        pred = cls.box_pred(mgr, inputs, box, bits, inner, clip)
+                 clip: bool = False, closed: bool = False) -> Interface:
+        """The sink of the valid cells holding a point of a box (half-open cells), whose closed
+        box meets it (`closed`: for obstacles and unsafe sets), or inside it (`inner`: for
+        targets); unnamed variables are free."""
+        pred = cls.box_pred(mgr, inputs, box, bits, inner, clip, closed)
         return cls(mgr, inputs, {}, pred, _full_bits(inputs, bits))
 
     @classmethod
     def box_source(cls, mgr: Manager, outputs: Mapping[str, Space], box: Mapping[str, Box],
                    bits: Mapping[str, int] | None = None, clip: bool = False) -> Interface:
-        """The source of grid cells meeting a box."""
+        """The source of the valid cells holding a point of a box (half-open cells)."""
         pred = cls.box_pred(mgr, outputs, box, bits, False, clip)
         return cls(mgr, {}, outputs, pred, _full_bits(outputs, bits))
 
@@ -163,8 +167,8 @@ class Interface:
     def io_box(cls, mgr: Manager, inputs: Mapping[str, Space], outputs: Mapping[str, Space],
                in_box: Mapping[str, Box], out_box: Mapping[str, Box],
                bits: Mapping[str, int] | None = None) -> Interface:
-        """The sample `I & O`: the input cells inside `in_box` go to the output cells meeting
-        `out_box` (an under-approximated input box keeps the sample sound)."""
+        """The sample `I & O`: the input cells inside `in_box` go to the output cells holding a
+        point of `out_box` (an under-approximated input box keeps the sample sound)."""
         i = cls.box_pred(mgr, inputs, in_box, bits, inner=True)
         o = cls.box_pred(mgr, outputs, out_box, bits, inner=False)
         return cls(mgr, inputs, outputs, i & o, _full_bits({**inputs, **outputs}, bits))

@@ -59,19 +59,24 @@ class Problem:
         return int(np.prod([s.ncells(self.bits[x]) for x, s in self.states.items()]))
 
     def target(self) -> Interface:
-        """The cells inside the target box (an under-approximation: reaching one is success)."""
+        """The cells whose closed box lies inside the target box (an under-approximation:
+        reaching one is success)."""
         return Interface.box_sink(self.mgr, self.states, self.target_box, self.bits, inner=True)
 
-    def safe(self) -> Interface | None:
-        """The cells meeting no avoid box (None when there is nothing to avoid)."""
-        if not self.avoid_boxes:
-            return None
+    def avoid(self) -> Interface:
+        """The cells whose closed box meets an avoid box (closed: a cell touching an obstacle
+        at a face is avoided too)."""
         mgr = self.mgr
         bad = mgr.false
         for box in self.avoid_boxes:
-            bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True)
-        full = Interface.sink(mgr, self.states, mgr.true, self.bits)
-        return Interface.sink(mgr, self.states, full.valid() & ~bad, self.bits)
+            bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True, closed=True)
+        return Interface.sink(mgr, self.states, bad, self.bits)
+
+    def safe(self) -> Interface | None:
+        """The valid cells outside `avoid()` (None when there is nothing to avoid)."""
+        if not self.avoid_boxes:
+            return None
+        return Interface.sink(self.mgr, self.states, ~self.avoid().pred, self.bits)
 
 
 def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec]) -> list[str]:

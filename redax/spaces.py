@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import ClassVar
 
 import numpy as np
@@ -277,9 +278,8 @@ class _Interval(Space):
             if self.periodic or not clip:
                 raise OutOfDomainError(f"box of {name} [{a}, {b}] is not finite")
         if self.periodic:
-            if b < a:  # written as a wrap-around box
-                b += self.period
-            if b - a >= self.period:
+            # b < a writes a wrap-around box; b - a >= ub - lb (exactly) covers the circle
+            if b >= a and Fraction(b) - Fraction(a) >= Fraction(self.ub) - Fraction(self.lb):
                 return [(0, m - 1)]
             a_w, b_w = (float(self._wrap(np.float64(x))) for x in (a, b))
             if b_w >= a_w:

@@ -284,3 +284,58 @@ def test_point_bdd_is_the_cube_of_pt2bv() -> None:
     assert mgr.pick(node, mgr.bits("th", 4)) == dict(zip(mgr.bits("th", 4), bv, strict=True))
     # 3.0 is in the last of 16 cells of [-pi, pi): index 15, Gray code 1000
     assert space.index(3.0, 4) == 15 and bv == (True, False, False, False)
+
+
+def _on_faces(data, space: Space, nbits: int) -> tuple[float, float]:
+    """Box ends on cell faces (read off `cell_bounds`) or one float beside them."""
+    m = space.ncells(nbits)
+    lower, upper = space.cell_bounds(np.arange(m), nbits)
+    faces = np.append(lower, upper[-1])
+    ends = []
+    for _ in range(2):
+        f = float(faces[data.draw(st.integers(0, m))])
+        step = data.draw(st.sampled_from([0, 0, -1, 1]))
+        v = f if step == 0 else float(np.nextafter(f, step * np.inf))
+        ends.append(min(max(v, space.lb), space.ub))
+    return min(ends), max(ends)
+
+
+def _reference_rules(space: Space, nbits: int, a: float, b: float) -> dict[str, set[int]]:
+    """Brute force over the cells' closed boxes [lo, hi] (half-open: [lo, hi), last closed)."""
+    m = space.ncells(nbits)
+    lo, hi = space.cell_bounds(np.arange(m), nbits)
+    closed = {i for i in range(m) if lo[i] <= b and hi[i] >= a}
+    half = {i for i in range(m) if lo[i] <= b and (hi[i] > a or (i == m - 1 and a == hi[i]))}
+    if space.periodic:  # ub is the point lb: the last cell is open, cell 0 holds ub
+        half = {i for i in range(m) if lo[i] <= b and hi[i] > a}
+        half |= {0} if b == space.ub else set()
+        closed |= ({0} if b == space.ub else set()) | ({m - 1} if a == space.lb else set())
+    inner = {i for i in range(m) if lo[i] >= a and hi[i] <= b}
+    return {"closed": closed, "half-open": half, "inner": inner}
+
+
+@settings(max_examples=250, deadline=None)
+@given(st.data(), bounds, st.booleans(), st.sampled_from(["dynamic", "fixed"]),
+       st.integers(1, 5))
+def test_box_rules_on_faces_closed_half_open_and_inner(data, lb_ub, periodic, kind, n) -> None:
+    """Box ends exactly on faces: `closed` also takes the cell below a lower face."""
+    space, nbits, _m = _cover(lb_ub, periodic, kind, n)
+    a, b = _on_faces(data, space, nbits)
+    mgr = Manager()
+    mgr.register("x", space)
+    mgr.declare("x", bits=nbits)
+    got = {"closed": space.box2bdd(mgr, "x", (a, b), nbits, closed=True),
+           "half-open": space.box2bdd(mgr, "x", (a, b), nbits),
+           "inner": space.box2bdd(mgr, "x", (a, b), nbits, inner=True)}
+    want = _reference_rules(space, nbits, a, b)
+    for rule, node in got.items():
+        assert decode(space, mgr, "x", node, nbits) == want[rule], (rule, a, b)
+
+
+def test_an_obstacle_edge_on_a_face_keeps_its_row_of_cells() -> None:
+    """px in [0, 1] on 8 cells of [-2, 2]: the cell [-0.5, 0] touches it at 0 and is avoided."""
+    from redax.examples import dubins_problem
+
+    problem = dubins_problem(3, obstacles=[((0.0, 1.0), (-0.5, 0.5))])
+    assert problem.safe().count() == 8**3 - 4 * 4 * 8  # half-open cells left 8^3 - 3 * 3 * 8
+    assert problem.avoid().count() == 4 * 4 * 8
