@@ -10,13 +10,10 @@ several times slower) is used with a warning. Dynamic reordering is off unless a
 
 from __future__ import annotations
 
-import os
+import io
 import re
-import tempfile
-import threading
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
-from contextlib import contextmanager
 from typing import Any
 
 from redax.errors import BDDMemoryError, SignatureMismatchError, SpaceError, UnknownVariableError
@@ -260,20 +257,36 @@ class Manager:
             warnings.simplefilter("ignore", UserWarning)
             return int(self._bdd.statistics()["mem"])
 
-    def dump(self, path: str, roots: Mapping[str, Node]) -> None:
-        """Write several named roots to a JSON file."""
-        path = os.path.abspath(path)
-        with _private_cwd():
-            self._bdd.dump(path, roots=dict(roots), filetype="json")
+    def dumps(self, roots: Mapping[str, Node]) -> str:
+        """Several named roots as the text of dd's JSON dump (one node a line).
 
-    def load(self, path: str) -> dict[str, Node]:
-        """Read named roots from a JSON file written by `dump` (declares missing bits)."""
-        path = os.path.abspath(path)
-        with _private_cwd():
-            roots = self._bdd.load(path)
+        dd's own `dump` keeps its visited set in a `shelve` database on disk (a folder beside
+        the process, 15x slower than the traversal); the same traversal with an in-memory set
+        writes the same text, and nothing to disk."""
+        from dd import _copy
+
+        buf = io.StringIO()
+        _copy._dump_json(dict(roots), buf, {})
+        return buf.getvalue()
+
+    def loads(self, text: str) -> dict[str, Node]:
+        """Named roots from the text of `dumps` (declares missing bits)."""
+        from dd import _copy
+
+        roots = _copy._load_json(io.StringIO(text), self._bdd, False, {})
         if not isinstance(roots, dict):
             roots = {str(i): r for i, r in enumerate(roots)}
         return roots
+
+    def dump(self, path: str, roots: Mapping[str, Node]) -> None:
+        """Write several named roots to a JSON file."""
+        with open(path, "w") as fh:
+            fh.write(self.dumps(roots))
+
+    def load(self, path: str) -> dict[str, Node]:
+        """Read named roots from a JSON file written by `dump` (declares missing bits)."""
+        with open(path) as fh:
+            return self.loads(fh.read())
 
     @property
     def raw(self) -> Any:
@@ -281,21 +294,6 @@ class Manager:
         return self._bdd
 
 
-_CWD_LOCK = threading.Lock()
-
-
-@contextmanager
-def _private_cwd() -> Iterator[None]:
-    """dd's JSON dump and load keep a temporary shelf in `./__shelve__` and fail when that folder
-    exists: two processes (or threads) saving in one folder at once collide. Run them in a
-    private temporary folder instead (paths must be absolute)."""
-    with _CWD_LOCK, tempfile.TemporaryDirectory() as tmp:
-        old = os.getcwd()
-        os.chdir(tmp)
-        try:
-            yield
-        finally:
-            os.chdir(old)
 
 
 def is_memory_error(exc: BaseException) -> bool:

@@ -18,8 +18,8 @@ interface of a system, and a task whose inputs changed is simply sampled again.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
-import tempfile
 import time
 import zipfile
 from collections.abc import Mapping
@@ -30,7 +30,7 @@ import numpy as np
 
 from redax.bdd import Manager, Node
 from redax.errors import PersistError
-from redax.persist import Bundle, read_bundle, write_bundle
+from redax.persist import Bundle, atomic_write, read_bundle, read_document, write_bundle
 
 GAME_KIND = "game-checkpoint"
 
@@ -38,24 +38,38 @@ GAME_KIND = "game-checkpoint"
 @dataclass(frozen=True)
 class Checkpoint:
     """Where and how often a long computation saves itself: every `every` iterations (tasks)
-    or `seconds` seconds, whichever comes first (None: not on that criterion), and at the end."""
+    or `seconds` seconds, whichever comes first (None: not on that criterion), and at the end
+    (with `final=False` only at an interrupted end).
+
+    `share` bounds the time spent saving to that fraction of the run: a due save waits until
+    `(1 - share) / share` times the last save's duration has passed since it. `config` (plain
+    JSON data: the run's flags) is recorded in every game checkpoint, for a resume to check.
+    """
 
     path: str
     every: int | None = 1
     seconds: float | None = None
+    share: float | None = None
+    final: bool = True
+    config: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.every is not None and self.every < 1:
             raise PersistError(f"checkpoint every must be >= 1, got {self.every}")
-        if self.seconds is not None and self.seconds < 0:
-            raise PersistError(f"checkpoint seconds must be >= 0, got {self.seconds}")
+        if self.seconds is not None and not 0 <= self.seconds < math.inf:
+            raise PersistError(f"checkpoint seconds must be finite and >= 0, got {self.seconds}")
+        if self.share is not None and not 0 < self.share <= 1:
+            raise PersistError(f"checkpoint share must be in (0, 1], got {self.share}")
 
-    def due(self, count: int, last_time: float) -> bool:
-        """Whether `count` units since the last save, or the time since `last_time`, call for
-        a save now."""
+    def due(self, count: int, last_time: float, last_cost: float = 0.0) -> bool:
+        """Whether `count` units since the last save (at `last_time`, which took `last_cost`
+        seconds), or the time since it, call for a save now."""
+        since = time.monotonic() - last_time
+        if self.share is not None and since * self.share < last_cost * (1 - self.share):
+            return False
         if self.every is not None and count >= self.every:
             return True
-        return self.seconds is not None and time.monotonic() - last_time >= self.seconds
+        return self.seconds is not None and since >= self.seconds
 
 
 def as_checkpoint(spec: Checkpoint | str | os.PathLike | None) -> Checkpoint | None:
@@ -85,10 +99,12 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
                          variables: Mapping[str, Any], z: Node, roots: Mapping[str, Node],
                          trace: list[dict[str, Any]], fixed_point: bool,
                          controller: Any = None, stalled: bool = False,
-                         predecessor: Mapping[str, Any] | None = None) -> None:
+                         predecessor: Mapping[str, Any] | None = None,
+                         config: Mapping[str, Any] | None = None) -> None:
     """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
     iteration changed nothing (the run stopped before checking for the fixed point);
-    `predecessor`: the predecessor's `progress_state()` (e.g. a coarsening level)."""
+    `predecessor`: the predecessor's `progress_state()` (e.g. a coarsening level); `config`:
+    the run's configuration (see `checkpoint_config`)."""
     all_roots = {"z": z, **{f"state:{k}": v for k, v in roots.items()}}
     ctrl = None
     if controller is not None:
@@ -99,7 +115,7 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
                 "kind": controller.kind, "sound": bool(controller.sound)}
     payload = {"game": kind, "state_roots": list(roots), "trace": trace,
                "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl,
-               "predecessor": dict(predecessor or {})}
+               "predecessor": dict(predecessor or {}), "config": dict(config or {})}
     write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
 
 
@@ -125,6 +141,11 @@ def load_game_checkpoint(path: str | os.PathLike, mgr: Manager | None = None) ->
         raise PersistError(f"{os.fspath(path)!r} lacks the checkpoint field {exc}") from exc
 
 
+def checkpoint_config(path: str | os.PathLike) -> dict[str, Any]:
+    """The configuration recorded in a game checkpoint (checked, without loading its BDDs)."""
+    return dict(read_document(path, GAME_KIND).get("payload", {}).get("config") or {})
+
+
 # ------------------------------------------------------------------------------------ sampling
 def task_key(arrays: tuple, extra: str) -> str:
     """SHA-256 of a task's arguments (arrays by dtype, shape and bytes; others by repr)."""
@@ -147,7 +168,7 @@ class SamplingCheckpoint:
     def __init__(self, checkpoint: Checkpoint | str | os.PathLike) -> None:
         self.checkpoint = as_checkpoint(checkpoint)
         self.results: dict[str, tuple[np.ndarray, ...]] = {}
-        self._unsaved, self._last = 0, time.monotonic()
+        self._unsaved, self._last, self._cost = 0, time.monotonic(), 0.0
         path = self.checkpoint.path
         if os.path.exists(path):
             try:
@@ -174,28 +195,14 @@ class SamplingCheckpoint:
         """Record a finished task; save when due."""
         self.results[key] = tuple(np.asarray(r) for r in result)
         self._unsaved += 1
-        if self.checkpoint.due(self._unsaved, self._last):
+        if self.checkpoint.due(self._unsaved, self._last, self._cost):
             self.flush()
 
     def flush(self) -> None:
-        """Write every result so far atomically (temporary file, fsync, `os.replace`)."""
-        path = self.checkpoint.path
-        folder = os.path.dirname(os.path.abspath(path))
-        os.makedirs(folder, exist_ok=True)
+        """Write every result so far atomically (`redax.persist.atomic_write`)."""
+        t0 = time.monotonic()
         arrays = {f"{k}.{j}": r for k, parts in self.results.items()
                   for j, r in enumerate(parts)}
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600 files
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        self._unsaved, self._last = 0, time.monotonic()
+        atomic_write(self.checkpoint.path, lambda fh: np.savez(fh, **arrays), suffix=".npz")
+        self._last = time.monotonic()
+        self._unsaved, self._cost = 0, self._last - t0

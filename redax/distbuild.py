@@ -10,8 +10,6 @@ so for shared-refinable samples `refine_all(F_j) = refine_all(S_i)`: the same BD
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from typing import Any
 
@@ -42,21 +40,13 @@ def _part_task(shared: Any, ins: Sequence[Axis], outs: Sequence[Axis], order: li
     pred, conflict = merge(mgr, ins, outs, in_lo, in_hi, out_lo, out_hi)
     if pred == mgr.true or pred == mgr.false:
         return ("true" if pred == mgr.true else "false"), conflict
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "part.json")
-        mgr.dump(path, {"pred": pred})
-        with open(path) as fh:
-            return fh.read(), conflict
+    return mgr.dumps({"pred": pred}), conflict
 
 
 def _load(mgr: Manager, text: str) -> Any:
     if text in ("true", "false"):
         return mgr.true if text == "true" else mgr.false
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "part.json")
-        with open(path, "w") as fh:
-            fh.write(text)
-        return mgr.load(path)["pred"]
+    return mgr.loads(text)["pred"]
 
 
 def build_in_workers(mgr: Manager, samples: Samples, executor: ExecutorChoice = "process",

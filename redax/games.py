@@ -136,7 +136,7 @@ class _Game:
             # interrupted between an iteration that stalled and the fixed-point check
             if stalled:
                 stalled, fixed = False, fixed or not cpre.on_fixed_point()
-        saved_at, saved_time = len(trace), time.monotonic()
+        saved_at, saved_time, save_cost = len(trace), time.monotonic(), 0.0
         t_start = time.perf_counter()
         bar = _bar(progress, steps, self.kind)
         try:
@@ -161,9 +161,11 @@ class _Game:
                     if not cpre.on_fixed_point():
                         fixed = True
                         break
-                if ck is not None and ck.due(len(trace) - saved_at, saved_time):
-                    self._save(ck.path, z, state, trace, fixed, stalled)
+                if ck is not None and ck.due(len(trace) - saved_at, saved_time, save_cost):
+                    t_save = time.monotonic()
+                    self._save(ck, z, state, trace, fixed, stalled)
                     saved_at, saved_time = len(trace), time.monotonic()
+                    save_cost = saved_time - t_save
                 if time_budget is not None and time.perf_counter() - t_start > time_budget:
                     interrupted, reason = True, f"time budget of {time_budget} s exhausted"
                     break
@@ -184,16 +186,17 @@ class _Game:
                 raise
             controller = None
             reason = (reason or "") + "; no controller: BDD memory cap hit"
-        if ck is not None and (len(trace) > saved_at or not os.path.exists(ck.path)):
-            self._save(ck.path, z, state, trace, fixed, stalled, controller or False)
+        if ck is not None and (ck.final or interrupted) and (
+                len(trace) > saved_at or not os.path.exists(ck.path)):
+            self._save(ck, z, state, trace, fixed, stalled, controller or False)
         return GameResult(self._sink(z), len(trace), fixed, controller, trace, interrupted,
                           reason, sound)
 
     # ------------------------------------------------------------------ checkpoints
-    def _save(self, path: str, z: Node, state: Any, trace: list[IterationRecord], fixed: bool,
+    def _save(self, ck: Any, z: Node, state: Any, trace: list[IterationRecord], fixed: bool,
               stalled: bool, controller: Any = None) -> None:
-        """Write a checkpoint; `controller=None` computes the controller so far (skipped when
-        the memory cap is hit), `False` saves none."""
+        """Write the checkpoint `ck`; `controller=None` computes the controller so far (skipped
+        when the memory cap is hit), `False` saves none."""
         from redax.checkpoint import save_game_checkpoint
 
         if controller is None:
@@ -204,9 +207,10 @@ class _Game:
                     raise
                 controller = False
         variables = {**self.states, **self.cpre.control_spaces}
-        save_game_checkpoint(path, self.mgr, self.kind, variables, z, self._state_roots(state),
-                             [dataclasses.asdict(r) for r in trace], fixed, controller or None,
-                             stalled=stalled, predecessor=self.cpre.progress_state())
+        save_game_checkpoint(ck.path, self.mgr, self.kind, variables, z,
+                             self._state_roots(state), [dataclasses.asdict(r) for r in trace],
+                             fixed, controller or None, stalled=stalled,
+                             predecessor=self.cpre.progress_state(), config=ck.config)
 
     def _resume(self, resume: Any) -> tuple[Node, Any, list[IterationRecord], bool, bool]:
         from redax.checkpoint import GameCheckpoint, load_game_checkpoint

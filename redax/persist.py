@@ -3,19 +3,22 @@
 A file holds the BDD roots (CUDD's JSON dump, embedded), the spaces, names and precisions of the
 variables, the variable order, the library version, free-form metadata (how the abstraction was
 made: sampler, over-approximator, sound or empirical) and a SHA-256 checksum of all of that.
-Writing is atomic: the file is written beside its target and moved over it in one `os.replace`.
+Writing is atomic: the file is written beside its target (`.tmp-<pid>-*`, removed by
+`remove_stale_temporaries` once that process is gone) and moved over it in one `os.replace`.
 Loading works in a fresh process and a fresh manager, and names what is wrong with a bad file.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import re
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, BinaryIO
 
 from redax.bdd import Manager, Node
 from redax.errors import PersistError
@@ -69,26 +72,74 @@ def _checksum(body: Mapping[str, Any]) -> str:
     return hashlib.sha256(canon.encode()).hexdigest()
 
 
+TEMP_PREFIX = ".tmp-"
+"""Temporary files are named `.tmp-<pid>-<random><suffix>`, beside the file they become."""
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None], suffix: str = ""
+                 ) -> None:
+    """Write a file atomically: `write(fh)` into a temporary file beside `path` (named by this
+    process's id), fsync, then one `os.replace`; the temporary is removed on any failure."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{TEMP_PREFIX}{os.getpid()}-", suffix=suffix)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600 files; save like open() would
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[str]:
+    """Delete the temporary files in `folder` whose writing process is gone (killed before it
+    could clean up); returns their paths."""
+    folder = os.fspath(folder)
+    gone = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return gone
+    for name in names:
+        m = re.fullmatch(re.escape(TEMP_PREFIX) + r"(\d+)-.*", name)
+        if m and not process_alive(int(m.group(1))):
+            path = os.path.join(folder, name)
+            with contextlib.suppress(OSError):
+                os.unlink(path)
+                gone.append(path)
+    return gone
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process with id `pid` runs on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
-    """Write a bundle atomically to `path`."""
+    """Write a bundle atomically to `path` (nothing but that file is written)."""
     from redax import __version__
 
     if not bundle.roots:
         raise PersistError("nothing to save: a bundle needs at least one BDD root")
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
     # dd cannot load a JSON dump with a constant root: constants are saved by value
     constants = {k: r == mgr.true for k, r in bundle.roots.items()
                  if r == mgr.true or r == mgr.false}
     roots = {k: r for k, r in bundle.roots.items() if k not in constants}
-    bdd_text = ""
-    if roots:
-        with tempfile.TemporaryDirectory(dir=folder) as tmp:
-            dump = os.path.join(tmp, "bdd.json")
-            mgr.dump(dump, roots)
-            with open(dump) as fh:
-                bdd_text = fh.read()  # dd reads its JSON dump line by line: keep it verbatim
+    bdd_text = mgr.dumps(roots) if roots else ""
     support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
                      key=mgr.level_of)
     body = {
@@ -104,31 +155,22 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
     if constants:
         body["constants"] = constants
     text = json.dumps({**body, "checksum": _checksum(body)})
-    fd, tmp_path = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".redax")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp makes 0600 files; save like open() would
-        os.replace(tmp_path, path)
-    except BaseException:
-        if os.path.exists(tmp_path):
-            os.unlink(tmp_path)
-        raise
+    atomic_write(path, lambda fh: fh.write(text.encode()), suffix=".redax")
 
 
-def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str | None = None
-                ) -> tuple[Manager, Bundle]:
-    """Read a bundle (into `mgr`, or a fresh manager), checking format, version and checksum."""
+def read_document(path: str | os.PathLike, kind: str | None = None) -> dict[str, Any]:
+    """The checked JSON document of a redax file: format, version, checksum and `kind`."""
     path = os.fspath(path)
     try:
-        with open(path) as fh:
-            text = fh.read()
+        with open(path, "rb") as fh:
+            raw = fh.read()
     except OSError as exc:
         raise PersistError(f"cannot read {path!r}: {exc.strerror}") from exc
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PersistError(f"{path!r} is not a redax file: it holds binary data (byte "
+                           f"{exc.start} is not text), not the JSON of a redax file") from exc
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -148,6 +190,14 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
         raise PersistError(f"{path!r} is corrupt: its checksum does not match its contents")
     if kind is not None and doc.get("kind") != kind:
         raise PersistError(f"{path!r} holds a {doc.get('kind')!r}, not a {kind!r}")
+    return doc
+
+
+def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str | None = None
+                ) -> tuple[Manager, Bundle]:
+    """Read a bundle (into `mgr`, or a fresh manager), checking format, version and checksum."""
+    path = os.fspath(path)
+    doc = read_document(path, kind)
     mgr = Manager() if mgr is None else mgr
     variables = {n: space_from_dict(d) for n, d in doc["variables"].items()}
     for n, s in variables.items():
@@ -155,15 +205,11 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
     _declare_in_order(mgr, doc["order"])
     roots = {k: mgr.true if v else mgr.false for k, v in doc.get("constants", {}).items()}
     if doc["bdd"]:
-        with tempfile.TemporaryDirectory() as tmp:
-            dump = os.path.join(tmp, "bdd.json")
-            with open(dump, "w") as fh:
-                fh.write(str(doc["bdd"]))
-            try:
-                roots.update(mgr.load(dump))
-            except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
-                raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})"
-                                   ) from exc
+        try:
+            roots.update(mgr.loads(str(doc["bdd"])))
+        except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
+            raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})"
+                               ) from exc
     return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
 
 
