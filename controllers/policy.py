@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from redax import ControllerError, MemorylessController, OutOfDomainError
+from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError
 from redax.spaces import DynamicCover, FixedCover
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
@@ -41,6 +41,8 @@ Choice = str | Callable[[np.ndarray, list[dict[str, Any]]], Any]
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 OUT_OF_DOMAIN = "out_of_domain"
+MAX_FLAT_CELLS = 1 << 62
+"""The most cells a policy numbers by one int64 flat index."""
 NOT_WINNING = "not_winning"
 
 
@@ -90,9 +92,13 @@ class ControllerPolicy:
         self.fallback_action = fallback_action
         self._obs_map = self._resolve_obs_map(obs_map)
         self._axes = [_Axis(controller.states[x], controller.prec[x]) for x in self.state_names]
-        self._strides = [int(s) for s in np.cumprod((1, *self.shape[:0:-1]))[::-1]]
-        self._key_of = {self._key(u): j for j, u in enumerate(self.inputs)}
         self.ncells = math.prod(self.shape)
+        if self.ncells > MAX_FLAT_CELLS:
+            raise SizeError(f"the controller's state grid {' x '.join(map(str, self.shape))} has "
+                            f"{self.ncells:.3g} cells, more than the 2^62 a 64-bit flat cell "
+                            "index numbers: synthesize with fewer bits")
+        self._strides = [math.prod(self.shape[k + 1:]) for k in range(len(self.shape))]
+        self._key_of = {self._key(u): j for j, u in enumerate(self.inputs)}
         self.dense = self.ncells <= max_cells
         self._cache: dict[int, tuple[int, np.ndarray, int]] = {}
         if self.dense:

@@ -56,3 +56,11 @@ class ControllerError(RedaxError, ValueError):
 
 class PersistError(RedaxError, ValueError):
     """A saved file that is truncated, corrupt, or incompatible with this version."""
+
+
+class RunFolderError(RedaxError, RuntimeError):
+    """An output folder that another run holds, or that cannot hold a run's files."""
+
+
+class SizeError(RedaxError, ValueError):
+    """A dense array (a list of samples, a table of cells) too large to allocate or index."""

@@ -16,12 +16,13 @@ whatever the sampler; samples may overlap and need not align with anything.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from redax.errors import SpaceError
+from redax.errors import SizeError, SpaceError
 from redax.spaces import DiscreteSet, EmbeddedGrid, Space
 
 
@@ -57,6 +58,20 @@ def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return lo.astype(np.int64), hi.astype(np.int64)
 
 
+MAX_SAMPLES = 1 << 31
+"""The most samples a sampler lists (two int64 arrays of that many rows per input)."""
+
+
+def _check_count(sampler: object, axes: Sequence[Axis], per_axis: Sequence[int]) -> None:
+    """Refuse, before allocating, a list of more than `MAX_SAMPLES` samples."""
+    total = math.prod(per_axis)
+    if total > MAX_SAMPLES:
+        cells = ", ".join(f"{a.name}: {a.ncells:,} cells" for a in axes)
+        raise SizeError(f"{sampler!r} over ({cells}) needs {total:.3g} samples, more than the "
+                        f"{MAX_SAMPLES:,} a list of samples can hold: use fewer bits, or "
+                        "RandomBoxes (a chosen number of samples)")
+
+
 def _singletons(m: int) -> np.ndarray:
     i = np.arange(m, dtype=np.int64)
     return np.stack([i, i], axis=1)
@@ -68,6 +83,7 @@ class Exhaustive:
     label = "exhaustive"
 
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
+        _check_count(self, axes, [a.ncells for a in axes])
         return _product([_singletons(a.ncells) for a in axes])
 
     def __repr__(self) -> str:
@@ -89,6 +105,8 @@ class ShiftedGrids:
     label = "shifted-grids"
 
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
+        _check_count(self, axes, [a.ncells if a.discrete or a.ncells < 4 else (a.ncells + 1) // 2
+                                  for a in axes])
         first, second = [], []
         for a in axes:
             m = a.ncells
