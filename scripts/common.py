@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -14,17 +15,29 @@ from typing import Any
 
 import gymnasium
 import numpy as np
+from flags import new_file, out_folder, real, whole
+from outdir import OutputFolder
 
 from controllers import ControllerPolicy, HoldAction, validate
 from redax.bdd import is_memory_error
-from redax.checkpoint import Checkpoint
+from redax.checkpoint import Checkpoint, checkpoint_config
+from redax.errors import PersistError
 from redax.parallel import KINDS, open_executor
-from redax.persist import save_controller
+from redax.persist import remove_stale_temporaries, save_controller
 from redax.pipeline import abstract_problem, synthesize
 from redax.problem import Problem
 
 EXIT_MEMORY = 4
 """Exit code of a run stopped by the CUDD memory cap (--max-memory)."""
+EXIT_INTERRUPTED = 130
+"""Exit code of a run stopped by Ctrl-C (SIGINT)."""
+CHECKPOINT_SHARE = 0.05
+"""At most this fraction of a run's time goes into periodic checkpoint saves."""
+RUN_ONLY = frozenset({
+    "out", "episodes", "executor", "scheduler", "workers", "checkpoint", "checkpoint_every",
+    "checkpoint_seconds", "resume", "max_memory", "no_progress", "no_figures",
+    "require_success", "engine_noise", "steps"})
+"""Flags that do not change a run's result (a resume may change them)."""
 
 
 class Stopwatch:
@@ -57,15 +70,16 @@ class Run:
 
 def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
     """Flags every program takes."""
-    parser.add_argument("--out", default=default_out,
-                        help="output folder for summary.json, the controller and the figures "
-                             f"(default: {default_out})")
+    parser.add_argument("--out", default=default_out, type=out_folder,
+                        help="output folder for summary.json, the controller and the figures; "
+                             "one run at a time owns it (default: {default_out})"
+                             .replace("{default_out}", default_out))
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the samplers, the over-approximator and the initial "
                              "states; the same seed prints the same numbers (default: 0)")
-    parser.add_argument("--episodes", type=int, default=200,
+    parser.add_argument("--episodes", type=whole(1), default=200,
                         help="closed-loop episodes from random winning states (default: 200)")
-    parser.add_argument("--steps", type=int, default=None,
+    parser.add_argument("--steps", type=whole(0), default=None,
                         help="cap on game iterations (default: run to the fixed point)")
     parser.add_argument("--executor", default="auto", choices=list(KINDS),
                         help="where sampling runs: in-process for small jobs and a process pool "
@@ -74,27 +88,30 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler (tcp://host:8786) or Ray address; without it "
                              "dask / ray start local workers (default: none)")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=whole(1), default=None,
                         help="local workers of process / thread / dask / ray (default: cores)")
-    parser.add_argument("--chunk-size", type=int, default=512,
+    parser.add_argument("--chunk-size", type=whole(1), default=512,
                         help="simulated boxes per sampling task (each task's random numbers "
                              "are seeded by its index, so a result depends on this, never on "
                              "the executor) (default: 512)")
-    parser.add_argument("--checkpoint", default=None, metavar="FILE",
+    parser.add_argument("--checkpoint", default=None, metavar="FILE", type=new_file,
                         help="save the game (winning set, controller so far, trace) to FILE and "
-                             "the finished sampling tasks to FILE.samples.npz (default: none)")
-    parser.add_argument("--checkpoint-every", type=int, default=1, metavar="K",
+                             "the finished sampling tasks to FILE.samples.npz, spending at most "
+                             f"{CHECKPOINT_SHARE:.0%}% of the time on saving (default: none)")
+    parser.add_argument("--checkpoint-every", type=whole(1), default=1, metavar="K",
                         help="save the game checkpoint every K iterations (default: 1)")
-    parser.add_argument("--checkpoint-seconds", type=float, default=None, metavar="T",
+    parser.add_argument("--checkpoint-seconds", type=real(0.0), default=None, metavar="T",
                         help="also save it every T seconds (default: none)")
     parser.add_argument("--resume", default=None, metavar="FILE",
                         help="continue the game saved in FILE (and reuse FILE.samples.npz), "
-                             "saving to it unless --checkpoint is given; the result equals an "
+                             "saving to it unless --checkpoint is given; the run's flags must "
+                             "be those FILE was saved with, and the result equals an "
                              "uninterrupted run (default: none)")
-    parser.add_argument("--max-memory", type=int, default=None, metavar="BYTES",
+    parser.add_argument("--max-memory", type=whole(1), default=None, metavar="BYTES",
                         help="cap CUDD's memory; past it the program stops cleanly with exit code "
                              f"{EXIT_MEMORY}, saving the last sound result (default: no cap)")
-    parser.add_argument("--coarsen-memory", type=float, default=None, metavar="FRACTION",
+    parser.add_argument("--coarsen-memory", type=real(0.0, 1.0, open_low=True), default=None,
+                        metavar="FRACTION",
                         help="with --pre coarsening and --max-memory: also coarsen whenever CUDD "
                              "uses more than FRACTION of the cap (default: node budget only)")
     parser.add_argument("--no-progress", action="store_true",
@@ -103,56 +120,107 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                         help="skip the PNG figures (faster)")
 
 
+def run_config(args: argparse.Namespace) -> dict[str, Any]:
+    """The flags that determine a run's result (recorded in its checkpoints), as JSON data."""
+    return _plain({k: v for k, v in sorted(vars(args).items()) if k not in RUN_ONLY})
+
+
+def check_resume(args: argparse.Namespace, config: dict[str, Any]) -> None:
+    """Refuse `--resume FILE` when FILE was saved by a run with other flags, naming them."""
+    saved = checkpoint_config(args.resume)
+    diff = [k for k in config if k in saved and saved[k] != config[k]]
+    if diff:
+        was = ", ".join(f"{_flag(k, saved[k])}" for k in diff)
+        now = ", ".join(f"{_flag(k, config[k])}" for k in diff)
+        raise PersistError(f"--resume {args.resume!r} was saved by a run with {was}, not {now}: "
+                           "resume with the flags it was saved with, or start afresh without "
+                           "--resume")
+
+
+def _flag(key: str, value: Any) -> str:
+    name = "--" + key.replace("_", "-")
+    if isinstance(value, bool):
+        return name if value else f"no {name}"
+    return f"{name} {value}"
+
+
+def _staged(folder: OutputFolder, path: str, keep: bool) -> str:
+    """Where a run writes a file it was given: inside --out, in the staging folder (a copy of
+    the current one when `keep`), so that --out only ever receives finished files."""
+    if os.path.dirname(os.path.abspath(path)) != folder.out:
+        remove_stale_temporaries(os.path.dirname(os.path.abspath(path)))
+        return path
+    staged = folder.path(os.path.basename(path))
+    if keep and os.path.exists(path):
+        shutil.copy2(path, staged)
+    return staged
+
+
 def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapprox: Any,
-                            args: argparse.Namespace, *, mode: str,
+                            args: argparse.Namespace, folder: OutputFolder, *, mode: str,
                             max_nodes: int | None = None, budgets: list[int] | None = None,
                             env_kwargs: dict[str, Any] | None = None, **save_meta: Any) -> Run:
-    """Abstract, synthesize, save the controller, and validate it in closed loop (each stage
-    timed; actions held for the problem's period)."""
+    """Abstract, synthesize, save the controller (in `folder`'s staging area), and validate it
+    in closed loop (each stage timed; actions held for the problem's period). A hit of the
+    memory cap or an interrupt publishes the partial result and exits (`EXIT_MEMORY`, 130)."""
     watch = Stopwatch()
     progress = not args.no_progress
+    config = run_config(args)
+    if args.resume is not None:
+        check_resume(args, config)
     if args.max_memory is not None:
         problem.mgr.set_max_memory(args.max_memory)
-    game_file = args.checkpoint or args.resume
-    if game_file is None and args.max_memory is not None:
-        game_file = os.path.join(args.out, "checkpoint.redax")
-    samples_file = game_file + ".samples.npz" if game_file else None
-    checkpoint = None if game_file is None else Checkpoint(
-        game_file, every=args.checkpoint_every if args.checkpoint or args.resume else None,
-        seconds=args.checkpoint_seconds)
+    asked = args.checkpoint or args.resume
+    game_file = folder.final("checkpoint.redax") if asked is None else asked
+    samples_file = asked + ".samples.npz" if asked else None
+    staged_samples = samples_file and _staged(folder, samples_file, keep=True)
+    checkpoint = None if asked is None and args.max_memory is None else Checkpoint(
+        _staged(folder, game_file, keep=False),
+        every=args.checkpoint_every if asked else None,
+        seconds=args.checkpoint_seconds, share=CHECKPOINT_SHARE, final=asked is not None,
+        config=config)
     try:
         with watch.time("abstraction"), open_executor(
                 args.executor, scheduler=args.scheduler, workers=args.workers) as executor:
             comps = abstract_problem(problem, system, sampler, overapprox, executor=executor,
                                      seed=args.seed, progress=progress,
-                                     chunk_size=args.chunk_size, checkpoint=samples_file)
+                                     chunk_size=args.chunk_size, checkpoint=staged_samples)
         with watch.time("synthesis"):
             result = synthesize(problem, comps, mode=mode, steps=args.steps,
                                 max_nodes=max_nodes, budgets=budgets, progress=progress,
                                 checkpoint=checkpoint, resume=args.resume,
                                 memory_fraction=args.coarsen_memory)
-    except Exception as exc:
-        if not is_memory_error(exc):
+    except (KeyboardInterrupt, Exception) as exc:
+        memory = is_memory_error(exc)
+        if not (memory or isinstance(exc, KeyboardInterrupt)):
             raise
-        saved = samples_file if samples_file and os.path.exists(samples_file) else None
-        memory_failure(args, f"{exc}", saved and f"{saved} (the finished sampling tasks; "
-                       f"--checkpoint {game_file} reuses them)")
+        saved = [samples_file] if staged_samples and os.path.exists(staged_samples) else []
+        reuse = f"--checkpoint {asked} (it reuses the finished sampling tasks)" if saved else None
+        if memory:
+            stop(folder, EXIT_MEMORY, memory_message(args, str(exc)) + " Nothing sound was "
+                 "complete yet (the cap was hit before the game).", saved, reuse)
+        stop(folder, EXIT_INTERRUPTED, "interrupted before the game began: the result is "
+             "partial, nothing sound is complete yet.", saved, reuse)
     env_kwargs = problem.env_kwargs if env_kwargs is None else env_kwargs
-    os.makedirs(args.out, exist_ok=True)
-    path = os.path.join(args.out, "controller.redax")
-    if result.interrupted and "memory" in (result.reason or ""):
-        saved = [game_file]
+    meta = dict(system=problem.name, env_id=problem.env_id, env_kwargs=env_kwargs,
+                game_steps=result.steps, period=problem.period, **save_meta)
+    path = folder.path("controller.redax")
+    if result.interrupted and result.reason and (
+            "memory" in result.reason or "KeyboardInterrupt" in result.reason):
+        saved = [game_file] if checkpoint and os.path.exists(checkpoint.path) else []
         if result.controller is not None:
-            save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
-                            env_kwargs=env_kwargs, game_steps=result.steps, partial=True,
-                            period=problem.period, **save_meta)
-            saved.append(path)
-        memory_failure(args, f"{result.reason} after {result.steps} complete iterations "
-                       f"({result.trace[-1].states if result.trace else 0:,} winning states)",
-                       f"{', '.join(saved)}; continue with --resume {game_file}")
-    save_controller(path, result.controller, system=problem.name, env_id=problem.env_id,
-                    env_kwargs=env_kwargs, abstraction=next(iter(comps.values())).meta,
-                    game_steps=result.steps, period=problem.period, **save_meta)
+            save_controller(path, result.controller, partial=True, **meta)
+            saved.append(folder.final("controller.redax"))
+        won = f"{result.trace[-1].states if result.trace else 0:,} winning states"
+        if "memory" in result.reason:
+            stop(folder, EXIT_MEMORY, memory_message(args, f"{result.reason} after "
+                 f"{result.steps} complete iterations ({won})."), saved,
+                 f"--resume {game_file}" if saved and saved[0] == game_file else None)
+        stop(folder, EXIT_INTERRUPTED, f"interrupted: the result is partial ({result.steps} "
+             f"complete game iterations, {won}; the controller is sound on them).", saved,
+             f"--resume {game_file}" if saved and saved[0] == game_file else None)
+    save_controller(path, result.controller, abstraction=next(iter(comps.values())).meta,
+                    **meta)
     env = gymnasium.make(problem.env_id, **env_kwargs)
     if problem.period > 1:
         env = HoldAction(env, problem.period)
@@ -161,18 +229,28 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
     with watch.time("rollout"):
         report = validate(env, policy, episodes=args.episodes, max_steps=result.steps + 1,
                           seed=args.seed, winning=result.controller, progress=progress)
-    return Run(problem, comps, result, report, watch, path)
+    return Run(problem, comps, result, report, watch, folder.final("controller.redax"))
 
 
-def memory_failure(args: argparse.Namespace, what: str, saved: str | None) -> None:
-    """Explain a hit of the CUDD memory cap on stderr and exit with `EXIT_MEMORY`."""
-    lines = [f"FAILED: the BDD memory cap --max-memory {args.max_memory} bytes was exceeded: "
-             f"{what.replace('pointer.', 'pointer').rstrip('.')}.",  # dd's message ends in '.'
-             f"The last sound result is saved in {saved}." if saved
-             else "Nothing sound was complete yet (the cap was hit before the game).",
-             "Raise --max-memory, coarsen (--pre coarsening), or use fewer bits."]
+def memory_message(args: argparse.Namespace, what: str) -> str:
+    """What hitting the CUDD memory cap means, with dd's message."""
+    what = what.replace("pointer.", "pointer").rstrip(".")  # dd's message ends in '.'
+    return (f"FAILED: the BDD memory cap --max-memory {args.max_memory} bytes was exceeded: "
+            f"{what}. Raise --max-memory, coarsen (--pre coarsening), or use fewer bits.")
+
+
+def stop(folder: OutputFolder, code: int, message: str, saved: list[str],
+         resume: str | None) -> None:
+    """Publish what the run has (a partial result: no summary.json), say what and where it is
+    on stderr, and exit with `code`."""
+    folder.publish()
+    lines = [message]
+    lines.append(f"The partial result is saved in {', '.join(saved)}." if saved
+                 else "Nothing was saved.")
+    if resume:
+        lines.append(f"Continue with {resume}.")
     print("\n".join(lines), file=sys.stderr)
-    raise SystemExit(EXIT_MEMORY)
+    raise SystemExit(code)
 
 
 def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
@@ -201,13 +279,12 @@ def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
     }
 
 
-def write_summary(out: str, summary: dict[str, Any]) -> str:
-    """Write `summary.json` in `out` (numpy values become plain JSON)."""
-    os.makedirs(out, exist_ok=True)
-    path = os.path.join(out, "summary.json")
-    with open(path, "w") as fh:
+def write_summary(folder: OutputFolder, summary: dict[str, Any]) -> str:
+    """Write `summary.json` into `folder` (numpy values become plain JSON); returns where it
+    lies once published."""
+    with open(folder.path("summary.json"), "w") as fh:
         json.dump(_plain(summary), fh, indent=2, sort_keys=True)
-    return path
+    return folder.final("summary.json")
 
 
 def _plain(obj: Any) -> Any:
@@ -280,7 +357,8 @@ def exit_code(summary: dict[str, Any], require_success: float | None) -> int:
 def run_main(main: Callable[[], int]) -> int:
     """Run a program's `main`: a redax or environment error (a corrupt file, a point outside
     a space, a bad flag value) is printed as one clear line with exit code 1, an interrupt
-    before any result exists gives 130; anything else is a bug and keeps its traceback."""
+    gives 130, an allocation numpy cannot make `EXIT_MEMORY`; anything else is a bug and keeps
+    its traceback."""
     from envs import EnvInputError
     from redax.errors import RedaxError
 
@@ -290,5 +368,10 @@ def run_main(main: Callable[[], int]) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        print("interrupted: the result is partial, and none of it was written to --out",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except MemoryError as exc:  # numpy: CUDD's cap is handled where it can be hit
+        print(f"error: out of memory: {exc} Use fewer bits (or a smaller grid).",
+              file=sys.stderr)
+        return EXIT_MEMORY

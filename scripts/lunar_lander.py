@@ -29,6 +29,8 @@ from common import (  # noqa: E402
     synthesize_then_rollout,
     write_summary,
 )
+from flags import real, whole  # noqa: E402
+from outdir import OutputFolder  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
 from controllers import plot_validation  # noqa: E402
@@ -47,27 +49,27 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                         "a coarse grid for large targets) or "
                         "'paper' (256x256x64x64x32x16, about 137 billion states) "
                         "(default: small)")
-    p.add_argument("--period", type=int, default=9,
+    p.add_argument("--period", type=whole(1), default=9,
                    help="frames per controller step (zero-order hold) (default: 9)")
     p.add_argument("--sampler", choices=["shifted", "exhaustive"], default="shifted",
                    help="two coarse shifted grids (the paper's), or every input cell "
                         "(default: shifted)")
-    p.add_argument("--k", type=int, default=4,
+    p.add_argument("--k", type=whole(0), default=4,
                    help="random interior points per box besides corners and centre (default: 4)")
-    p.add_argument("--relative-margin", type=float, default=0.05,
+    p.add_argument("--relative-margin", type=real(0.0), default=0.05,
                    help="inflate each empirical box by this fraction of its width "
                         "(default: 0.05)")
     p.add_argument("--pre", choices=["decomposed", "coarsening"], default=None,
                    help="decomposed predecessor, or decomposed with greedy coarsening under a "
                         "node budget (default: decomposed for small, coarsening for paper)")
-    p.add_argument("--min-nodes", type=int, default=100_000,
+    p.add_argument("--min-nodes", type=whole(1), default=100_000,
                    help="first node budget of the coarsening schedule (default: 10^5)")
-    p.add_argument("--max-nodes", type=int, default=1_000_000,
+    p.add_argument("--max-nodes", type=whole(1), default=1_000_000,
                    help="last node budget of the coarsening schedule (default: 10^6)")
-    p.add_argument("--engine-noise", type=float, default=0.0,
+    p.add_argument("--engine-noise", type=real(0.0), default=0.0,
                    help="engine dispersion in the closed-loop environment, as a robustness "
                         "check (default: 0, as abstracted)")
-    p.add_argument("--require-success", type=float, default=None,
+    p.add_argument("--require-success", type=real(0.0, 1.0), default=None,
                    help="exit non-zero when the closed-loop success rate is below this")
     add_common_flags(p, default_out="out/lunar_lander")
     args = p.parse_args(argv)
@@ -80,13 +82,19 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    with OutputFolder(args.out) as folder:
+        return run_into(args, folder)
+
+
+def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
+    """Synthesize, validate and write the results into `folder`; the exit code."""
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
     overapprox = lander_empirical(k=args.k, relative=args.relative_margin)
     budgets = node_schedule(args.min_nodes, args.max_nodes, 11) \
         if args.pre == "coarsening" else None
     env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
-    run = synthesize_then_rollout(problem, LanderSimulator(), sampler, overapprox, args,
+    run = synthesize_then_rollout(problem, LanderSimulator(), sampler, overapprox, args, folder,
                                   mode=args.pre, budgets=budgets, env_kwargs=env_kwargs,
                                   preset=args.preset)
     comps = run.components
@@ -97,18 +105,16 @@ def main(argv: list[str] | None = None) -> int:
                      "samples": {k: c.meta.get("samples") for k, c in comps.items()},
                      "simulated_points": {k: c.meta.get("simulated_points")
                                           for k, c in comps.items()}})
-    files = [run.controller_path, write_summary(args.out, summary)]
+    write_summary(folder, summary)
     if not args.no_figures:
-        paths = [os.path.join(args.out, n)
-                 for n in ("winning_set.png", "trajectories.png", "trace.png")]
+        paths = [folder.path(n) for n in ("winning_set.png", "trajectories.png", "trace.png")]
         result = run.result
         plot_slices(result.winning, "px", "py", "vy", [-0.5, 0.0, 0.25],
                     target=problem.target(), path=paths[0])
         plot_validation(run.report, result.controller, "px", "py", path=paths[1])
         plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
                    path=paths[2], title=f"lunar lander reach game ({args.preset})")
-        files += paths
-    print_summary(summary, files)
+    print_summary(summary, folder.publish())
     return exit_code(summary, args.require_success)
 
 
