@@ -338,7 +338,10 @@ def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoic
     try:
         run_tasks(_successor_task, [tasks[i] for i in todo], shared, executor, large=large,
                   progress=progress, on_result=lambda j, r: store.add(keys[todo[j]], r))
-    finally:
+    except BaseException:
+        store.flush()
+        raise
+    if store.checkpoint.final:
         store.flush()
     return [store.get(k) for k in keys]
 

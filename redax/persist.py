@@ -67,9 +67,12 @@ class Bundle:
     payload: dict[str, Any] = field(default_factory=dict)
 
 
+def _canonical(body: Mapping[str, Any]) -> str:
+    return json.dumps(body, sort_keys=True, separators=(",", ":"))
+
+
 def _checksum(body: Mapping[str, Any]) -> str:
-    canon = json.dumps(body, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canon.encode()).hexdigest()
+    return hashlib.sha256(_canonical(body).encode()).hexdigest()
 
 
 TEMP_PREFIX = ".tmp-"
@@ -154,8 +157,10 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
     }
     if constants:
         body["constants"] = constants
-    text = json.dumps({**body, "checksum": _checksum(body)})
-    atomic_write(path, lambda fh: fh.write(text.encode()), suffix=".redax")
+    canon = _canonical(body).encode()  # serialized once: the checksum's text is the file's
+    checksum = hashlib.sha256(canon).hexdigest()
+    data = canon[:-1] + f',"checksum":"{checksum}"}}'.encode()
+    atomic_write(path, lambda fh: fh.write(data), suffix=".redax")
 
 
 def read_document(path: str | os.PathLike, kind: str | None = None) -> dict[str, Any]:

@@ -15,7 +15,7 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from flags import new_file, out_folder, real, whole
+from flags import not_a_folder, out_folder, real, whole
 from outdir import OutputFolder
 
 from controllers import ControllerPolicy, HoldAction, validate
@@ -94,10 +94,12 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                         help="simulated boxes per sampling task (each task's random numbers "
                              "are seeded by its index, so a result depends on this, never on "
                              "the executor) (default: 512)")
-    parser.add_argument("--checkpoint", default=None, metavar="FILE", type=new_file,
+    parser.add_argument("--checkpoint", default=None, metavar="FILE", type=not_a_folder,
                         help="save the game (winning set, controller so far, trace) to FILE and "
-                             "the finished sampling tasks to FILE.samples.npz, spending at most "
-                             f"{CHECKPOINT_SHARE:.0%}% of the time on saving (default: none)")
+                             "the finished sampling tasks to FILE.samples.npz while the run "
+                             f"goes, spending at most {CHECKPOINT_SHARE:.0%}% of its time on "
+                             "saving, and when it is interrupted (a finished run's result is "
+                             "in --out) (default: none)")
     parser.add_argument("--checkpoint-every", type=whole(1), default=1, metavar="K",
                         help="save the game checkpoint every K iterations (default: 1)")
     parser.add_argument("--checkpoint-seconds", type=real(0.0), default=None, metavar="T",
@@ -173,18 +175,19 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
     asked = args.checkpoint or args.resume
     game_file = folder.final("checkpoint.redax") if asked is None else asked
     samples_file = asked + ".samples.npz" if asked else None
-    staged_samples = samples_file and _staged(folder, samples_file, keep=True)
+    samples_ck = samples_file and Checkpoint(
+        _staged(folder, samples_file, keep=True), every=args.checkpoint_every,
+        seconds=args.checkpoint_seconds, share=CHECKPOINT_SHARE, final=False)
     checkpoint = None if asked is None and args.max_memory is None else Checkpoint(
         _staged(folder, game_file, keep=False),
         every=args.checkpoint_every if asked else None,
-        seconds=args.checkpoint_seconds, share=CHECKPOINT_SHARE, final=asked is not None,
-        config=config)
+        seconds=args.checkpoint_seconds, share=CHECKPOINT_SHARE, final=False, config=config)
     try:
         with watch.time("abstraction"), open_executor(
                 args.executor, scheduler=args.scheduler, workers=args.workers) as executor:
             comps = abstract_problem(problem, system, sampler, overapprox, executor=executor,
                                      seed=args.seed, progress=progress,
-                                     chunk_size=args.chunk_size, checkpoint=staged_samples)
+                                     chunk_size=args.chunk_size, checkpoint=samples_ck)
         with watch.time("synthesis"):
             result = synthesize(problem, comps, mode=mode, steps=args.steps,
                                 max_nodes=max_nodes, budgets=budgets, progress=progress,
@@ -194,7 +197,7 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
         memory = is_memory_error(exc)
         if not (memory or isinstance(exc, KeyboardInterrupt)):
             raise
-        saved = [samples_file] if staged_samples and os.path.exists(staged_samples) else []
+        saved = [samples_file] if samples_ck and os.path.exists(samples_ck.path) else []
         reuse = f"--checkpoint {asked} (it reuses the finished sampling tasks)" if saved else None
         if memory:
             stop(folder, EXIT_MEMORY, memory_message(args, str(exc)) + " Nothing sound was "

@@ -60,6 +60,11 @@ def new_file(text: str) -> str:
     parent = os.path.dirname(os.path.abspath(text))
     if not os.path.isdir(parent):
         raise argparse.ArgumentTypeError(f"the folder {parent!r} of {text!r} does not exist")
+    return not_a_folder(text)
+
+
+def not_a_folder(text: str) -> str:
+    """A file to write, in a folder made where missing: refuse a path that is a folder."""
     if os.path.isdir(text):
         raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
     return text

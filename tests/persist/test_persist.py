@@ -151,3 +151,49 @@ def test_saving_is_atomic(tmp_path, monkeypatch):
         save_interface(path, g)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.redax"]
+
+
+@pytest.mark.parametrize("content", [b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe",
+                                     b"\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03\xcb\xff",
+                                     bytes(range(256))], ids=["png", "gzip", "random"])
+def test_binary_files_are_refused_naming_the_file(tmp_path, content):
+    from redax.checkpoint import load_game_checkpoint
+
+    bad = tmp_path / "picture.redax"
+    bad.write_bytes(content)
+    for load in (load_controller, load_interface, load_game_checkpoint):
+        with pytest.raises(PersistError, match="picture.redax.*binary data"):
+            load(bad)
+
+
+def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
+    from redax.persist import remove_stale_temporaries
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    pid = int(dead.stdout)
+    stale = tmp_path / f".tmp-{pid}-abcd.npz"
+    mine = tmp_path / f".tmp-{os.getpid()}-efgh.redax"
+    keep = tmp_path / "c.redax"
+    for p in (stale, mine, keep):
+        p.write_bytes(b"x")
+    assert remove_stale_temporaries(tmp_path) == [str(stale)]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([mine.name, keep.name])
+
+
+def test_saving_writes_nothing_but_the_file(tmp_path, monkeypatch, dubins_controller):
+    """BDDs are dumped in memory: no folder or file appears beside the target, even for a
+    moment (dd's own dump made a tmpXXXX/ folder beside it)."""
+    import redax.persist as persist
+
+    seen: list[list[str]] = []
+    write = persist.atomic_write
+
+    def spy(path, fn, suffix=""):
+        seen.append(sorted(os.listdir(tmp_path)))
+        write(path, fn, suffix)
+
+    monkeypatch.setattr(persist, "atomic_write", spy)
+    _problem, ctrl = dubins_controller
+    save_controller(tmp_path / "c.redax", ctrl)
+    assert seen == [[]] and sorted(os.listdir(tmp_path)) == ["c.redax"]

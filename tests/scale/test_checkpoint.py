@@ -122,3 +122,39 @@ def test_resumed_downsampling_game_continues_at_its_level(tmp_path) -> None:
     other = CoarseningPre(pre, downsample_with_progress([{"px": 3, "py": 3}]))
     with pytest.raises(SynthesisError, match="does not fit"):
         ReachGame(other, target).run(progress=False, resume=path)
+
+
+def test_the_run_configuration_is_recorded_and_read_back(tmp_path) -> None:
+    from redax.checkpoint import checkpoint_config
+
+    mgr, comps = drift(5)
+    path = tmp_path / "g.redax"
+    ReachGame(DecompCPre(comps, STATES, CONTROL), box(mgr, 0.45, 0.55, 5)).run(
+        progress=False, checkpoint=Checkpoint(str(path), config={"bits": 5, "seed": 1}))
+    assert checkpoint_config(path) == {"bits": 5, "seed": 1}
+    assert load_game_checkpoint(path, mgr).payload["config"] == {"bits": 5, "seed": 1}
+
+
+def test_final_false_saves_only_an_interrupted_end(tmp_path) -> None:
+    mgr, comps = drift(5)
+    target = box(mgr, 0.45, 0.55, 5)
+    pre = DecompCPre(comps, STATES, CONTROL)
+    done = tmp_path / "done.redax"
+    ReachGame(pre, target).run(progress=False,
+                               checkpoint=Checkpoint(str(done), every=None, final=False))
+    assert not done.exists()
+    stopped = tmp_path / "stopped.redax"
+    part = ReachGame(pre, target).run(progress=False, callback=_stop_at(2),
+                                      checkpoint=Checkpoint(str(stopped), every=None,
+                                                            final=False))
+    assert part.interrupted and len(load_game_checkpoint(stopped, mgr).trace) == 2
+
+
+def test_a_share_bounds_the_time_spent_saving() -> None:
+    import time
+
+    ck = Checkpoint("unused", every=1, share=0.1)
+    now = time.monotonic()
+    assert ck.due(1, now - 10.0, last_cost=1.0)  # 10 s since a 1 s save: 9 s are enough
+    assert not ck.due(1, now - 5.0, last_cost=1.0)  # 5 s: saving now would pass 10%
+    assert Checkpoint("unused", every=1).due(1, now, last_cost=100.0)  # no share: every time

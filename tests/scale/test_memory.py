@@ -60,8 +60,9 @@ def test_resuming_without_the_cap_gives_the_uninterrupted_result(capped, tmp_pat
     for key in ("winning_states", "game_steps", "fixed_point", "bdd_nodes"):
         assert a[key] == b[key]
     assert [r["states"] for r in a["trace"]] == [r["states"] for r in b["trace"]]
+    # a finished run's result is its --out; its checkpoint holds an iterate of the same run
     done = load_game_checkpoint(out / "game.redax")
-    assert done.fixed_point and len(done.trace) == a["game_steps"]
+    assert [r["states"] for r in done.trace] == [r["states"] for r in a["trace"]][:len(done.trace)]
 
 
 def test_the_coarsening_budget_can_trigger_on_memory() -> None:
