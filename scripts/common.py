@@ -194,7 +194,8 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                                 checkpoint=checkpoint, resume=args.resume,
                                 memory_fraction=args.coarsen_memory)
     except (KeyboardInterrupt, Exception) as exc:
-        memory = is_memory_error(exc)
+        # numpy's MemoryError ("Unable to allocate ...") is no hit of CUDD's cap: run_main
+        memory = is_memory_error(exc) and not str(exc).startswith("Unable to allocate")
         if not (memory or isinstance(exc, KeyboardInterrupt)):
             raise
         saved = [samples_file] if samples_ck and os.path.exists(samples_ck.path) else []
