@@ -359,17 +359,15 @@ class ControllerPolicy:
 
 
 class _Axis:
-    """The quantizer of one state variable, vectorized and scalar, as `Space.index` computes."""
+    """The quantizer of one state variable, vectorized and scalar: `Space.index` itself (one
+    formula for the cells and their boxes), with points outside the space flagged."""
 
     def __init__(self, space: Any, bits: int) -> None:
         self.space, self.bits = space, bits
-        self.m = space.ncells(bits)
         self.interval = isinstance(space, DynamicCover | FixedCover)
         if self.interval:
             self.lb, self.ub = float(space.lb), float(space.ub)
             self.periodic = bool(space.periodic)
-            self.period = self.ub - self.lb
-            self.top = float(np.nextafter(self.ub, self.lb))
 
     def index(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ok = np.isfinite(v)
@@ -383,24 +381,8 @@ class _Axis:
             return idx, ok
         if not self.periodic:
             ok &= (v >= self.lb) & (v <= self.ub)
-        w = np.where(ok, v, self.lb)
-        if self.periodic:
-            w = self.lb + np.mod(w - self.lb, self.period)
-            w = np.where(w >= self.ub, self.top, w)
-        t = (w - self.lb) / (self.ub - self.lb) * self.m
-        return np.clip(np.floor(t).astype(np.int64), 0, self.m - 1), ok
+        return self.space.index(np.where(ok, v, self.lb), self.bits), ok
 
     def index_scalar(self, v: float) -> int:
-        if not self.interval:
-            idx, ok = self.index(np.array([v]))
-            return int(idx[0]) if ok[0] else -1
-        if not math.isfinite(v):
-            return -1
-        if self.periodic:
-            v = self.lb + (v - self.lb) % self.period
-            if v >= self.ub:
-                v = self.top
-        elif v < self.lb or v > self.ub:
-            return -1
-        i = math.floor((v - self.lb) / (self.ub - self.lb) * self.m)
-        return 0 if i < 0 else (self.m - 1 if i >= self.m else i)
+        idx, ok = self.index(np.array([v], dtype=float))
+        return int(idx[0]) if ok[0] else -1
