@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from redax import ControllerError, MemorylessController, OutOfDomainError
+from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError
 from redax.spaces import DynamicCover, FixedCover
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
@@ -41,6 +41,8 @@ Choice = str | Callable[[np.ndarray, list[dict[str, Any]]], Any]
 _TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 OUT_OF_DOMAIN = "out_of_domain"
+MAX_FLAT_CELLS = 1 << 62
+"""The most cells a policy numbers by one int64 flat index."""
 NOT_WINNING = "not_winning"
 
 
@@ -90,9 +92,13 @@ class ControllerPolicy:
         self.fallback_action = fallback_action
         self._obs_map = self._resolve_obs_map(obs_map)
         self._axes = [_Axis(controller.states[x], controller.prec[x]) for x in self.state_names]
-        self._strides = [int(s) for s in np.cumprod((1, *self.shape[:0:-1]))[::-1]]
-        self._key_of = {self._key(u): j for j, u in enumerate(self.inputs)}
         self.ncells = math.prod(self.shape)
+        if self.ncells > MAX_FLAT_CELLS:
+            raise SizeError(f"the controller's state grid {' x '.join(map(str, self.shape))} has "
+                            f"{self.ncells:.3g} cells, more than the 2^62 a 64-bit flat cell "
+                            "index numbers: synthesize with fewer bits")
+        self._strides = [math.prod(self.shape[k + 1:]) for k in range(len(self.shape))]
+        self._key_of = {self._key(u): j for j, u in enumerate(self.inputs)}
         self.dense = self.ncells <= max_cells
         self._cache: dict[int, tuple[int, np.ndarray, int]] = {}
         if self.dense:
@@ -353,17 +359,15 @@ class ControllerPolicy:
 
 
 class _Axis:
-    """The quantizer of one state variable, vectorized and scalar, as `Space.index` computes."""
+    """The quantizer of one state variable, vectorized and scalar: `Space.index` itself (one
+    formula for the cells and their boxes), with points outside the space flagged."""
 
     def __init__(self, space: Any, bits: int) -> None:
         self.space, self.bits = space, bits
-        self.m = space.ncells(bits)
         self.interval = isinstance(space, DynamicCover | FixedCover)
         if self.interval:
             self.lb, self.ub = float(space.lb), float(space.ub)
             self.periodic = bool(space.periodic)
-            self.period = self.ub - self.lb
-            self.top = float(np.nextafter(self.ub, self.lb))
 
     def index(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ok = np.isfinite(v)
@@ -377,24 +381,8 @@ class _Axis:
             return idx, ok
         if not self.periodic:
             ok &= (v >= self.lb) & (v <= self.ub)
-        w = np.where(ok, v, self.lb)
-        if self.periodic:
-            w = self.lb + np.mod(w - self.lb, self.period)
-            w = np.where(w >= self.ub, self.top, w)
-        t = (w - self.lb) / (self.ub - self.lb) * self.m
-        return np.clip(np.floor(t).astype(np.int64), 0, self.m - 1), ok
+        return self.space.index(np.where(ok, v, self.lb), self.bits), ok
 
     def index_scalar(self, v: float) -> int:
-        if not self.interval:
-            idx, ok = self.index(np.array([v]))
-            return int(idx[0]) if ok[0] else -1
-        if not math.isfinite(v):
-            return -1
-        if self.periodic:
-            v = self.lb + (v - self.lb) % self.period
-            if v >= self.ub:
-                v = self.top
-        elif v < self.lb or v > self.ub:
-            return -1
-        i = math.floor((v - self.lb) / (self.ub - self.lb) * self.m)
-        return 0 if i < 0 else (self.m - 1 if i >= self.m else i)
+        idx, ok = self.index(np.array([v], dtype=float))
+        return int(idx[0]) if ok[0] else -1

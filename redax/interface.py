@@ -4,6 +4,11 @@ An interface `F(i, o)` accepts an input assignment when some output satisfies it
 Blocking inputs are errors; output non-determinism is adversarial. A sink has no outputs (a set of
 inputs), a source no inputs. `false` blocks everywhere and is the bottom of the abstraction order.
 
+An interface holds valid codes only: every constructor conjoins its predicate with the valid
+codes of its variables (`valid()`: unused codes of a `FixedCover`, `EmbeddedGrid` or `DiscreteSet`
+are excluded), and the operators keep that (existential hiding, conjunction and the refinement
+of valid operands are valid again), so sets compare and count without masking.
+
 Each variable is held at a precision: a prefix of its bit-vector (dynamic covers) or all of its
 bits (fixed spaces). A predicate that does not read a variable's low bits is the union of the finer
 cells, so interfaces of different precisions over one manager mix freely.
@@ -37,7 +42,7 @@ def _precision(name: str, space: Space, nbits: int | None) -> int:
 
 
 class Interface:
-    """A predicate `pred` over the bits of `inputs` and `outputs` of manager `mgr`.
+    """A predicate `pred & valid()` over the bits of `inputs` and `outputs` of manager `mgr`.
 
     `bits` gives the precision of dynamic-cover variables; where it is missing, it is read off the
     predicate's support (the deepest bit the predicate depends on). Fixed spaces use their own.
@@ -93,8 +98,8 @@ class Interface:
         self.mgr = mgr
         self.inputs = inputs
         self.outputs = outputs
-        self.pred = pred
         self.prec = prec
+        self.pred = pred & self.valid()
         self.meta = dict(meta or {})
 
     @classmethod
@@ -112,20 +117,22 @@ class Interface:
     @classmethod
     def sink(cls, mgr: Manager, inputs: Mapping[str, Space], pred: Node | None = None,
              bits: Mapping[str, int] | None = None) -> Interface:
-        """A sink `(i, {})`: a set of inputs."""
+        """A sink `(i, {})`: the set of valid input cells where `pred` holds (all by default)."""
         return cls(mgr, inputs, {}, pred, bits)
 
     @classmethod
     def source(cls, mgr: Manager, outputs: Mapping[str, Space], pred: Node | None = None,
                bits: Mapping[str, int] | None = None) -> Interface:
-        """A source `({}, o)`: a set of outputs."""
+        """A source `({}, o)`: the set of valid output cells where `pred` holds."""
         return cls(mgr, {}, outputs, pred, bits)
 
     @staticmethod
     def box_pred(mgr: Manager, spaces: Mapping[str, Space], box: Mapping[str, Box],
                  bits: Mapping[str, int] | None = None, inner: bool = False,
-                 clip: bool = False) -> Node:
-        """Conjunction over the variables of `box` of their interval BDDs (over- or under-)."""
+                 clip: bool = False, closed: bool = False) -> Node:
+        """Conjunction over the variables of `box` of their interval BDDs, by `Space.box2bdd`'s
+        rule: the cells holding a point of the box (default), whose closed box meets it
+        (`closed`), or that lie inside it (`inner`). Unnamed variables are free (any code)."""
         bits = bits or {}
         unknown = set(box) - set(spaces)
         if unknown:
@@ -136,21 +143,23 @@ class Interface:
             mgr.register(name, space)
             n = _precision(name, space, bits.get(name))
             mgr.ensure_bits(name, n)
-            pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip)
+            pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip, closed=closed)
         return pred
 
     @classmethod
     def box_sink(cls, mgr: Manager, inputs: Mapping[str, Space], box: Mapping[str, Box],
                  bits: Mapping[str, int] | None = None, inner: bool = False,
-                 clip: bool = False) -> Interface:
-        """The sink of grid cells meeting a box (inside it, with `inner`); unnamed vars are free."""
-        pred = cls.box_pred(mgr, inputs, box, bits, inner, clip)
+                 clip: bool = False, closed: bool = False) -> Interface:
+        """The sink of the valid cells holding a point of a box (half-open cells), whose closed
+        box meets it (`closed`: for obstacles and unsafe sets), or inside it (`inner`: for
+        targets); unnamed variables are free."""
+        pred = cls.box_pred(mgr, inputs, box, bits, inner, clip, closed)
         return cls(mgr, inputs, {}, pred, _full_bits(inputs, bits))
 
     @classmethod
     def box_source(cls, mgr: Manager, outputs: Mapping[str, Space], box: Mapping[str, Box],
                    bits: Mapping[str, int] | None = None, clip: bool = False) -> Interface:
-        """The source of grid cells meeting a box."""
+        """The source of the valid cells holding a point of a box (half-open cells)."""
         pred = cls.box_pred(mgr, outputs, box, bits, False, clip)
         return cls(mgr, {}, outputs, pred, _full_bits(outputs, bits))
 
@@ -158,8 +167,8 @@ class Interface:
     def io_box(cls, mgr: Manager, inputs: Mapping[str, Space], outputs: Mapping[str, Space],
                in_box: Mapping[str, Box], out_box: Mapping[str, Box],
                bits: Mapping[str, int] | None = None) -> Interface:
-        """The sample `I & O`: the input cells inside `in_box` go to the output cells meeting
-        `out_box` (an under-approximated input box keeps the sample sound)."""
+        """The sample `I & O`: the input cells inside `in_box` go to the output cells holding a
+        point of `out_box` (an under-approximated input box keeps the sample sound)."""
         i = cls.box_pred(mgr, inputs, in_box, bits, inner=True)
         o = cls.box_pred(mgr, outputs, out_box, bits, inner=False)
         return cls(mgr, inputs, outputs, i & o, _full_bits({**inputs, **outputs}, bits))

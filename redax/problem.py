@@ -64,28 +64,33 @@ class Problem:
         return int(np.prod([s.ncells(self.bits[x]) for x, s in self.states.items()]))
 
     def target(self) -> Interface:
-        """The cells inside the target box (an under-approximation: reaching one is success)."""
+        """The cells whose closed box lies inside the target box (an under-approximation:
+        reaching one is success)."""
         return Interface.box_sink(self.mgr, self.states, self.target_box, self.bits, inner=True)
 
-    def safe(self) -> Interface | None:
-        """The safe set of a reach-avoid game, None when nothing is avoided: the cells inside
-        `safe_box` (all, without one) that meet no avoid box (closed), and the target's cells,
-        since the game ends there. A target meeting an avoid box is refused."""
-        if not self.avoid_boxes and self.safe_box is None:
-            return None
+    def avoid(self) -> Interface:
+        """The cells whose closed box meets an avoid box (closed: a cell touching an obstacle
+        at a face is avoided too)."""
         mgr = self.mgr
         bad = mgr.false
         for box in self.avoid_boxes:
-            bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True)
-        target = self.target()
+            bad |= Interface.box_pred(mgr, self.states, box, self.bits, clip=True, closed=True)
+        return Interface.sink(mgr, self.states, bad, self.bits)
+
+    def safe(self) -> Interface | None:
+        """The safe set of a reach-avoid game, None when nothing is avoided: the valid cells
+        inside `safe_box` (all, without one) outside `avoid()`, and the target's cells, since
+        the game ends there. A target meeting an avoided cell is refused."""
+        if not self.avoid_boxes and self.safe_box is None:
+            return None
+        mgr = self.mgr
+        bad, target = self.avoid().pred, self.target()
         if (target.pred & bad) != mgr.false:
-            raise SynthesisError(f"the target box {self.target_box} meets an avoided box of "
+            raise SynthesisError(f"the target box {self.target_box} meets the avoided boxes "
                                  f"{self.avoid_boxes}")
         inside = mgr.true if self.safe_box is None else Interface.box_pred(
             mgr, self.states, self.safe_box, self.bits, inner=True)
-        full = Interface.sink(mgr, self.states, mgr.true, self.bits)
-        return Interface.sink(mgr, self.states, (full.valid() & inside & ~bad) | target.pred,
-                              self.bits)
+        return Interface.sink(mgr, self.states, (inside & ~bad) | target.pred, self.bits)
 
 
 def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],

@@ -16,12 +16,13 @@ whatever the sampler; samples may overlap and need not align with anything.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from redax.errors import SpaceError
+from redax.errors import SizeError, SpaceError
 from redax.spaces import DiscreteSet, EmbeddedGrid, Space
 
 
@@ -57,6 +58,20 @@ def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return lo.astype(np.int64), hi.astype(np.int64)
 
 
+MAX_SAMPLES = 1 << 31
+"""The most samples a sampler lists (two int64 arrays of that many rows per input)."""
+
+
+def _check_count(sampler: object, axes: Sequence[Axis], per_axis: Sequence[int]) -> None:
+    """Refuse, before allocating, a list of more than `MAX_SAMPLES` samples."""
+    total = math.prod(per_axis)
+    if total > MAX_SAMPLES:
+        cells = ", ".join(f"{a.name}: {a.ncells:,} cells" for a in axes)
+        raise SizeError(f"{sampler!r} over ({cells}) needs {total:.3g} samples, more than the "
+                        f"{MAX_SAMPLES:,} a list of samples can hold: use fewer bits, or "
+                        "RandomBoxes (a chosen number of samples)")
+
+
 def _singletons(m: int) -> np.ndarray:
     i = np.arange(m, dtype=np.int64)
     return np.stack([i, i], axis=1)
@@ -68,6 +83,7 @@ class Exhaustive:
     label = "exhaustive"
 
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
+        _check_count(self, axes, [a.ncells for a in axes])
         return _product([_singletons(a.ncells) for a in axes])
 
     def __repr__(self) -> str:
@@ -77,8 +93,10 @@ class Exhaustive:
 class ShiftedGrids:
     """Two coarse grids of double-width cells, the second shifted by half a coarse cell.
 
-    Along a cover of m cells the first grid holds cells {2k, 2k+1}, the second {2k+1, 2k+2}
-    (wrapping on periodic covers; interior only otherwise). Every fine cell is the intersection
+    Along a cover of m cells the first grid holds cells {2k, 2k+1} (and {m-1} alone when m is
+    odd), so it covers every cell; the second holds {2k+1, 2k+2} (wrapping on periodic covers;
+    interior only otherwise). Every combination of fine cells lies in a sample of the first
+    grid, and every fine cell is the intersection
     of one cell of each grid (or, at a non-periodic edge, a first-grid cell minus the second
     grid), so shared refinement recovers the fine grid. Axes of fewer than 4 cells and discrete
     axes are traversed cell by cell in both grids.
@@ -87,6 +105,8 @@ class ShiftedGrids:
     label = "shifted-grids"
 
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
+        _check_count(self, axes, [a.ncells if a.discrete or a.ncells < 4 else (a.ncells + 1) // 2
+                                  for a in axes])
         first, second = [], []
         for a in axes:
             m = a.ncells
@@ -94,7 +114,7 @@ class ShiftedGrids:
                 first.append(_singletons(m))
                 second.append(_singletons(m))
                 continue
-            k = np.arange(m // 2, dtype=np.int64)
+            k = np.arange((m + 1) // 2, dtype=np.int64)
             first.append(np.stack([2 * k, np.minimum(2 * k + 1, m - 1)], axis=1))
             if a.periodic:
                 starts = np.arange(1, m, 2, dtype=np.int64)

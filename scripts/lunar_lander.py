@@ -29,6 +29,8 @@ from common import (  # noqa: E402
     synthesize_then_rollout,
     write_summary,
 )
+from flags import real, whole  # noqa: E402
+from outdir import OutputFolder  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers redax/LunarLander-v0)
 from controllers import plot_landings, plot_validation  # noqa: E402
@@ -51,7 +53,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", choices=list(LANDER_PRESETS), default="small",
                    help=f"the grid and its objective ({presets}) (default: small)")
-    p.add_argument("--period", type=int, default=None,
+    p.add_argument("--period", type=whole(1), default=None,
                    help="frames per controller step (zero-order hold) (default: the preset's)")
     p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
                    help="interval enclosure of the identified model, or bounding boxes of "
@@ -59,24 +61,24 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sampler", choices=["shifted", "exhaustive"], default=None,
                    help="every input cell, or two coarse shifted grids (the paper's) "
                         "(default: exhaustive when sound, shifted when empirical)")
-    p.add_argument("--k", type=int, default=4,
+    p.add_argument("--k", type=whole(0), default=4,
                    help="empirical: random interior points per box besides corners and centre "
                         "(default: 4)")
-    p.add_argument("--relative-margin", type=float, default=0.05,
+    p.add_argument("--relative-margin", type=real(0.0), default=0.05,
                    help="empirical: inflate each box by this fraction of its width "
                         "(default: 0.05)")
     p.add_argument("--pre", choices=["decomposed", "coarsening"], default=None,
                    help="decomposed predecessor, or decomposed with greedy coarsening under a "
                         "node budget (default: coarsening where the preset has a budget)")
-    p.add_argument("--min-nodes", type=int, default=None,
+    p.add_argument("--min-nodes", type=whole(1), default=None,
                    help="first node budget of the coarsening schedule (default: the preset's "
                         "budget, 10^5 for paper)")
-    p.add_argument("--max-nodes", type=int, default=None,
+    p.add_argument("--max-nodes", type=whole(1), default=None,
                    help="last node budget of the coarsening schedule (default: the preset's)")
-    p.add_argument("--engine-noise", type=float, default=0.0,
+    p.add_argument("--engine-noise", type=real(0.0), default=0.0,
                    help="engine dispersion in the closed-loop environment, as a robustness "
                         "check (default: 0, as abstracted)")
-    p.add_argument("--require-success", type=float, default=None,
+    p.add_argument("--require-success", type=real(0.0, 1.0), default=None,
                    help="exit non-zero when the closed-loop success rate is below this")
     add_common_flags(p, default_out="out/lunar_lander")
     args = p.parse_args(argv)
@@ -96,6 +98,12 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    with OutputFolder(args.out) as folder:
+        return run_into(args, folder)
+
+
+def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
+    """Synthesize, validate and write the results into `folder`; the exit code."""
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
     if args.overapprox == "sound":
@@ -105,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     budgets = node_schedule(args.min_nodes, args.max_nodes, 11) \
         if args.pre == "coarsening" else None
     env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
-    run = synthesize_then_rollout(problem, system, sampler, overapprox, args,
+    run = synthesize_then_rollout(problem, system, sampler, overapprox, args, folder,
                                   mode=args.pre, budgets=budgets, env_kwargs=env_kwargs,
                                   reached=touched_down, preset=args.preset)
     comps = run.components
@@ -119,10 +127,10 @@ def main(argv: list[str] | None = None) -> int:
                      "samples": {k: c.meta.get("samples") for k, c in comps.items()},
                      "simulated_points": {k: c.meta.get("simulated_points")
                                           for k, c in comps.items()}})
-    files = [run.controller_path, write_summary(args.out, summary)]
+    write_summary(folder, summary)
     if not args.no_figures:
-        files += figures(args.out, problem, run)
-    print_summary(summary, files)
+        figures(folder, problem, run)
+    print_summary(summary, folder.publish())
     return exit_code(summary, args.require_success)
 
 
@@ -131,10 +139,10 @@ def touched_down(info: dict) -> bool:
     return bool(info.get("touched"))
 
 
-def figures(out: str, problem, run) -> list[str]:
+def figures(folder: OutputFolder, problem, run) -> list[str]:
     """Winning-set slices, trajectories from the winning set and from resets, the game trace."""
     names = ("winning_set.png", "trajectories.png", "landings.png", "trace.png")
-    paths = [os.path.join(out, n) for n in names]
+    paths = [folder.path(n) for n in names]
     result = run.result
     plot_slices(result.winning, "px", "py", "vy", [-0.3, -0.1, 0.0],
                 target=problem.target(), path=paths[0],
