@@ -11,7 +11,6 @@ their box; obstacles are labels of every cell meeting the closed box (widened by
 from __future__ import annotations
 
 import argparse
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,6 +18,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 from common import Stopwatch
+from outdir import OutputFolder  # noqa: E402
 
 import envs
 from controllers import AutomatonPolicy, plot_automaton_runs, run_automaton
@@ -63,13 +63,14 @@ class ObjectiveRun:
     result: ObjectiveResult
     report: Any
     watch: Stopwatch
-    controller_path: str
+    folder: OutputFolder
 
 
-def synthesize_then_rollout(args: argparse.Namespace, automaton: Automaton,
-                            regions: dict[str, Box2], obstacles: dict[str, Box2]
-                            ) -> ObjectiveRun:
-    """Abstract, solve the automaton's game, save, and run the closed loop (each timed)."""
+def synthesize_then_rollout(args: argparse.Namespace, folder: OutputFolder,
+                            automaton: Automaton, regions: dict[str, Box2],
+                            obstacles: dict[str, Box2]) -> ObjectiveRun:
+    """Abstract, solve the automaton's game, save into `folder`'s staging area, and run the
+    closed loop (each timed)."""
     watch, progress = Stopwatch(), not args.no_progress
     mgr = Manager()
     declare_automaton(mgr, automaton)
@@ -86,10 +87,9 @@ def synthesize_then_rollout(args: argparse.Namespace, automaton: Automaton,
         raise SystemExit(f"FAILED: the game gave no controller ({result.game.reason})")
     env_kwargs = {"physical_actions": True, "target": None,
                   "obstacles": [[list(a), list(b)] for a, b in obstacles.values()]}
-    os.makedirs(args.out, exist_ok=True)
-    path = os.path.join(args.out, "controller.redax")
-    save_automaton_controller(path, result.controller, system="dubins", env_id=problem.env_id,
-                              env_kwargs=env_kwargs, regions=regions, obstacles=obstacles,
+    save_automaton_controller(folder.path("controller.redax"), result.controller,
+                              system="dubins", env_id=problem.env_id, env_kwargs=env_kwargs,
+                              regions=regions, obstacles=obstacles,
                               game_steps=result.game.steps)
     env = gymnasium.make(problem.env_id, max_episode_steps=args.max_steps + 1, **env_kwargs)
     policy = AutomatonPolicy(result.controller, action_map=problem.action_of,
@@ -98,7 +98,7 @@ def synthesize_then_rollout(args: argparse.Namespace, automaton: Automaton,
         report = run_automaton(env, policy, episodes=args.episodes, max_steps=args.max_steps,
                                seed=args.seed, progress=progress)
     return ObjectiveRun(automaton, regions, list(obstacles.values()), problem, result, report,
-                        watch, path)
+                        watch, folder)
 
 
 def in_box(traj: np.ndarray, box: Box2) -> np.ndarray:
@@ -154,9 +154,8 @@ def summary_of(run: ObjectiveRun, closed_loop: dict[str, Any]) -> dict[str, Any]
 
 
 def figures(run: ObjectiveRun, title: str, name: str) -> list[str]:
-    """The runs over the labelled regions and the game trace."""
-    paths = [os.path.join(os.path.dirname(run.controller_path), n)
-             for n in (f"{name}.png", "trace.png")]
+    """The runs over the labelled regions and the game trace (staged in the run's folder)."""
+    paths = [run.folder.path(n) for n in (f"{name}.png", "trace.png")]
     plot_automaton_runs(run.report, run.result.controller, run.regions, run.obstacles,
                         path=paths[0], title=title)
     trace = run.result.game.trace

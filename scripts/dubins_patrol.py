@@ -26,6 +26,7 @@ from dubins_objectives import (  # noqa: E402
     synthesize_then_rollout,
     visits_in_order,
 )
+from outdir import OutputFolder  # noqa: E402
 
 from redax.automaton import patrol  # noqa: E402
 
@@ -44,7 +45,13 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    run = synthesize_then_rollout(args, patrol(["A", "B"], avoid="O"), REGIONS, OBSTACLES)
+    with OutputFolder(args.out) as folder:
+        return run_into(args, folder)
+
+
+def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
+    """Synthesize, run and write the results into `folder`; the exit code."""
+    run = synthesize_then_rollout(args, folder, patrol(["A", "B"], avoid="O"), REGIONS, OBSTACLES)
     rep = run.report
     boxes = [REGIONS["A"], REGIONS["B"]]
     laps = [visits_in_order(t, boxes) for t in rep.trajectories]
@@ -52,16 +59,16 @@ def main(argv: list[str] | None = None) -> int:
               "mean_laps": sum(laps) / max(len(laps), 1), "automaton_min_laps": rep.min_visits,
               "obstacle_hits": obstacle_hits(run), "steps_per_episode": args.max_steps}
     summary = summary_of(run, closed)
-    files = [run.controller_path, write_summary(args.out, summary)]
+    write_summary(folder, summary)
     if not args.no_figures:
-        files += figures(run, f"patrol: {rep.episodes} runs, at least {closed['min_laps']} laps "
-                              f"each, {closed['obstacle_hits']} obstacle hits", "patrol")
+        figures(run, f"patrol: {rep.episodes} runs, at least {closed['min_laps']} laps "
+                     f"each, {closed['obstacle_hits']} obstacle hits", "patrol")
     print(f"winning states {summary['winning_states']:,} of {summary['states_total']:,} "
           f"(product {summary['product_winning_states']:,}), "
           f"{summary['game_steps']} outer iterations, "
           f"synthesis {summary['synthesis_seconds']:.1f} s\n"
           f"closed loop: {rep.episodes} episodes, min laps {closed['min_laps']}, "
-          f"obstacle hits {closed['obstacle_hits']}\nfiles {', '.join(files)}")
+          f"obstacle hits {closed['obstacle_hits']}\nfiles {', '.join(folder.publish())}")
     ok = closed["min_laps"] >= args.laps and closed["obstacle_hits"] == 0
     if not ok:
         print(f"FAILED: fewer than {args.laps} laps in some episode, or an obstacle hit",

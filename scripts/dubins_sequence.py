@@ -27,6 +27,7 @@ from dubins_objectives import (  # noqa: E402
     synthesize_then_rollout,
     visits_in_order,
 )
+from outdir import OutputFolder  # noqa: E402
 
 from redax.automaton import sequence  # noqa: E402
 
@@ -44,7 +45,14 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    run = synthesize_then_rollout(args, sequence(list(REGIONS), avoid="O"), REGIONS, OBSTACLES)
+    with OutputFolder(args.out) as folder:
+        return run_into(args, folder)
+
+
+def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
+    """Synthesize, run and write the results into `folder`; the exit code."""
+    run = synthesize_then_rollout(args, folder, sequence(list(REGIONS), avoid="O"), REGIONS,
+                                  OBSTACLES)
     rep = run.report
     in_order = sum(visits_in_order(t, list(REGIONS.values())) >= 1 for t in rep.trajectories)
     done = [s for s, r in zip(rep.steps, rep.reasons, strict=True) if r == "accepted"]
@@ -53,15 +61,15 @@ def main(argv: list[str] | None = None) -> int:
               "mean_steps": sum(done) / len(done) if done else None,
               "max_steps": max(done, default=None)}
     summary = summary_of(run, closed)
-    files = [run.controller_path, write_summary(args.out, summary)]
+    write_summary(folder, summary)
     if not args.no_figures:
-        files += figures(run, f"sequence A, B, C: {closed['in_order']}/{rep.episodes} runs in "
-                              f"order, {closed['obstacle_hits']} obstacle hits", "sequence")
+        figures(run, f"sequence A, B, C: {closed['in_order']}/{rep.episodes} runs in "
+                     f"order, {closed['obstacle_hits']} obstacle hits", "sequence")
     print(f"winning states {summary['winning_states']:,} of {summary['states_total']:,} "
           f"(product {summary['product_winning_states']:,}), {summary['game_steps']} steps, "
           f"synthesis {summary['synthesis_seconds']:.1f} s\n"
           f"closed loop: {closed['completed']}/{rep.episodes} done, {closed['in_order']} in "
-          f"order, obstacle hits {closed['obstacle_hits']}\nfiles {', '.join(files)}")
+          f"order, obstacle hits {closed['obstacle_hits']}\nfiles {', '.join(folder.publish())}")
     ok = closed["completed"] == closed["in_order"] == rep.episodes and not closed["obstacle_hits"]
     if not ok:
         print("FAILED: some episode did not visit A, B, C in order or touched the obstacle",
