@@ -13,9 +13,11 @@ The vertical interfaces read no angle: theta ranges over its domain, where cos(t
 The objective is a landing. The abstraction is free flight, so its height `py` extends below the
 ground (`py < 0`, where the feet touch it): a step that ends there touched down during the step.
 The target is touchdown in the pad's middle (`|px| <= .11`, the feet 0.067 further out, the pad
-0.2), nearly upright and slow (`|vx| <= .19`, `|theta|, |omega| <= .31`); the domain bounds the
+0.2), nearly upright and slow (`|vx| <= .125`, `|theta|, |omega| <= .25`); the domain bounds the
 descent speed (`vy >= -.44`), so every touchdown is below the environment's crash speed of 0.5
-(`hypot(.19, .44) = .48`). From
+(`hypot(.125, .44) = .46`). A faster sideways touchdown turns into a spin on impact that the
+environment counts as leaving its region, and a tighter attitude box leaves no horizontal
+state that can wait in it. From
 every such state just above the ground, the environment lands (both legs on the pad, at rest)
 with the engines off. Below-ground states outside the target are crashes: the game avoids them
 (its safe set is `py >= 0` and the target).
@@ -46,8 +48,8 @@ STATES = ("px", "py", "vx", "vy", "theta", "omega")
 # the target's edges are faces and no row of cells is lost to rounding at an edge.
 LANDING_REGION = {"px": (-0.5, 0.5), "py": (-0.1875, 1.3125), "vx": (-0.5, 0.5),
                   "vy": (-0.4375, 0.5625), "theta": (-0.5, 0.5), "omega": (-0.5, 0.5)}
-LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.1875, 0.1875),
-                  "theta": (-0.3125, 0.3125), "omega": (-0.3125, 0.3125)}
+LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.125, 0.125),
+                  "theta": (-0.25, 0.25), "omega": (-0.25, 0.25)}
 IDLE = {"u1": 0, "u2": 0.0}
 """Engines off: the controls a policy falls back to outside its winning set."""
 
@@ -67,22 +69,23 @@ class LanderPreset:
     purpose: str = ""
 
 
+_GRID = {"px": 6, "py": 6, "vx": 6, "vy": 5, "theta": 4, "omega": 5}
+
 LANDER_PRESETS: dict[str, LanderPreset] = {
-    # 2^32 cells, seconds: the basin (11 steps to a fixed point) reaches about 0.1 above the
-    # ground at rest, so its environment starts hovering just above the pad.
+    # 2^32 cells: 10 steps to a fixed point (about 11 s of synthesis on 2 cores); the basin
+    # reaches py ~0.25 when descending and ~0.1 at rest, so this preset's environment starts
+    # hovering just above the pad.
     "tiny": LanderPreset(
-        {"px": 6, "py": 6, "vx": 6, "vy": 5, "theta": 4, "omega": 5},
-        env_kwargs={"initial_state": [[-0.05, 0.05], [0.03, 0.06], [-0.02, 0.02],
-                                      [-0.02, 0.02], [-0.02, 0.02], [-0.02, 0.02]]},
+        _GRID, env_kwargs={"initial_state": [[-0.05, 0.05], [0.03, 0.06], [-0.02, 0.02],
+                                             [-0.02, 0.02], [-0.02, 0.02], [-0.02, 0.02]]},
         purpose="lands from a hover just above the pad (py .03-.06; CI-sized)"),
-    # 2^34 cells, about two minutes: a fixed point after 15 steps whose basin reaches py ~0.28
-    # only when already descending; it does not reach the default start box (py .9-1.2):
-    # the horizontal chain cannot be held longer at this precision, and finer grids blow the
-    # basins' BDDs up (measured in the closing note of this preset's issue).
+    # The same grid for the environment's default start box (py .9-1.2), which its basin does
+    # not reach: the horizontal chain cannot be held inside the touchdown box for longer than
+    # about six steps at this precision, and the finer grids that can hold it (theta 5 bits,
+    # omega 6 bits) blow the basins' BDDs up past 10^6 nodes within four steps.
     "small": LanderPreset(
-        {"px": 6, "py": 7, "vx": 6, "vy": 6, "theta": 4, "omega": 5},
-        purpose="lands from low, descending states; aims at the environment's default start "
-                "box, which it does not reach yet"),
+        _GRID, purpose="aims at the environment's default start box (py .9-1.2), which its "
+                       "basin does not reach yet"),
     "paper": LanderPreset(
         {"px": 8, "py": 8, "vx": 6, "vy": 6, "theta": 5, "omega": 4}, max_nodes=1_000_000,
         steps=25, purpose="the paper's table of bits (256x256x64x64x32x16), coarsened above "
@@ -142,7 +145,14 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
         name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=b,
         specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
         env_id="redax/LunarLander-v0", env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE),
-        safe_box={"py": (0.0, LANDING_REGION["py"][1])})
+        safe_box={"py": (0.0, LANDING_REGION["py"][1])}, cost=fuel)
+
+
+def fuel(c: Mapping[str, float]) -> float:
+    """Gymnasium's fuel cost of one frame, `0.3 u1 + 0.03 |u2|`: the policy's preference among
+    the allowed inputs (the side engines off where allowed, which also keeps a touchdown from
+    spinning the lander for the rest of the held step)."""
+    return 0.3 * LANDER_U1[int(c["u1"])] + 0.03 * abs(float(c["u2"]))
 
 
 def lander_sound() -> SoundBox:

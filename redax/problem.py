@@ -36,7 +36,8 @@ class Problem:
     `action_of`: controller control values `{u: value}` -> environment action; `env_id`,
     `env_kwargs`: how to make the environment the controller is for; `idle`: the controls a
     policy falls back to outside the winning set (empty: none); `safe_box`: a box whose cells
-    (inner) are the only safe ones besides the target (None: every cell).
+    (inner) are the only safe ones besides the target (None: every cell); `cost`: the cost of
+    a control `{u: value}`, by which a policy picks among the allowed inputs (None: the first).
     """
 
     name: str
@@ -53,6 +54,7 @@ class Problem:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     idle: dict[str, float] = field(default_factory=dict)
     safe_box: dict[str, tuple[float, float]] | None = None
+    cost: Callable[[Mapping[str, float]], float] | None = None
 
     @property
     def state_pairs(self) -> list[tuple[str, str]]:

@@ -243,7 +243,7 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
         env = HoldAction(env, problem.period)
     fallback = problem.action_of(problem.idle) if problem.idle else None
     policy = ControllerPolicy(result.controller, action_map=problem.action_of,
-                              action_space=env.action_space,
+                              action_space=env.action_space, choice=cheapest(problem.cost),
                               on_outside="fallback" if fallback is not None else "raise",
                               fallback_action=fallback)
     with watch.time("rollout"):
@@ -258,6 +258,17 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                                              seed=args.seed, progress=progress)
     return Run(problem, comps, result, report, watch, folder.final("controller.redax"),
                from_reset)
+
+
+def cheapest(cost: Callable[[dict[str, Any]], float] | None) -> Any:
+    """A policy `choice` picking the allowed input of least `cost` ("first" without one)."""
+    if cost is None:
+        return "first"
+
+    def choose(obs: np.ndarray, candidates: list[dict[str, Any]]) -> int:
+        return min(range(len(candidates)), key=lambda k: cost(candidates[k]))
+
+    return choose
 
 
 def memory_message(args: argparse.Namespace, what: str) -> str:

@@ -50,3 +50,29 @@ def test_engine_powers_follow_the_continuous_action_rule() -> None:
     p, s = engine_powers(np.array([[-1.0, 0.0], [0.0, 0.5], [0.32, -0.6], [1.0, 1.0]]))
     np.testing.assert_allclose(p, [0.0, 0.0, 0.66, 1.0])
     np.testing.assert_allclose(s, [0.0, 0.0, -0.6, 1.0])
+
+
+def test_every_touchdown_in_the_landing_target_lands_with_the_engines_off() -> None:
+    """The landing target's claim, checked in the environment: from states just above the
+    ground with the target's px, vx, theta, omega and any descent speed of the domain, the
+    lander comes to rest on the pad with the engines off."""
+    import gymnasium
+
+    import envs
+    from redax.lander import LANDING_REGION, LANDING_TARGET
+
+    box = np.array([LANDING_TARGET["px"], (0.0, 0.03), LANDING_TARGET["vx"],
+                    (LANDING_REGION["vy"][0], 0.0), LANDING_TARGET["theta"],
+                    LANDING_TARGET["omega"]])
+    env = gymnasium.make("redax/LunarLander-v0")
+    off = envs.paper_to_action(0.0, 0.0)
+    rng = np.random.default_rng(2)
+    reasons = []
+    for _ in range(150):
+        env.reset(options={"state": rng.uniform(box[:, 0], box[:, 1])})
+        for _ in range(400):
+            _, _, terminated, truncated, info = env.step(off)
+            if terminated or truncated:
+                break
+        reasons.append(info["reason"])
+    assert reasons == ["landed"] * len(reasons), sorted(set(reasons))
