@@ -145,7 +145,7 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
         name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=b,
         specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
         env_id="redax/LunarLander-v0", env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE),
-        safe_box={"py": (0.0, LANDING_REGION["py"][1])}, cost=fuel)
+        safe_box={"py": (0.0, LANDING_REGION["py"][1])}, cost=fuel, reached_info="touched")
 
 
 def fuel(c: Mapping[str, float]) -> float:

@@ -37,7 +37,9 @@ class Problem:
     `env_kwargs`: how to make the environment the controller is for; `idle`: the controls a
     policy falls back to outside the winning set (empty: none); `safe_box`: a box whose cells
     (inner) are the only safe ones besides the target (None: every cell); `cost`: the cost of
-    a control `{u: value}`, by which a policy picks among the allowed inputs (None: the first).
+    a control `{u: value}`, by which a policy picks among the allowed inputs (None: the
+    first); `reached_info`: the key of the environment's step info that says the target was
+    reached (None: the policy's level 0).
     """
 
     name: str
@@ -55,6 +57,7 @@ class Problem:
     idle: dict[str, float] = field(default_factory=dict)
     safe_box: dict[str, tuple[float, float]] | None = None
     cost: Callable[[Mapping[str, float]], float] | None = None
+    reached_info: str | None = None
 
     @property
     def state_pairs(self) -> list[tuple[str, str]]:

@@ -168,14 +168,12 @@ def _staged(folder: OutputFolder, path: str, keep: bool) -> str:
 def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapprox: Any,
                             args: argparse.Namespace, folder: OutputFolder, *, mode: str,
                             max_nodes: int | None = None, budgets: list[int] | None = None,
-                            env_kwargs: dict[str, Any] | None = None,
-                            reached: Callable[[dict[str, Any]], bool] | None = None,
-                            **save_meta: Any) -> Run:
+                            env_kwargs: dict[str, Any] | None = None, **save_meta: Any) -> Run:
     """Abstract, synthesize, save the controller (in `folder`'s staging area), and validate it
     in closed loop (each stage timed; actions held for the problem's period): from the winning
-    set (`reached(info)`: the environment says the target was reached, see
-    `controllers.validate`) and from the environment's resets. A hit of the memory cap or an
-    interrupt publishes the partial result and exits (`EXIT_MEMORY`, 130)."""
+    set (the target counts as reached when the environment's info says so under the problem's
+    `reached_info`, see `controllers.validate`) and from the environment's resets. A hit of the
+    memory cap or an interrupt publishes the partial result and exits (`EXIT_MEMORY`, 130)."""
     watch = Stopwatch()
     progress = not args.no_progress
     config = run_config(args)
@@ -220,7 +218,8 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
              "partial, nothing sound is complete yet.", saved, reuse)
     env_kwargs = problem.env_kwargs if env_kwargs is None else env_kwargs
     meta = dict(system=problem.name, env_id=problem.env_id, env_kwargs=env_kwargs,
-                game_steps=result.steps, period=problem.period, idle=problem.idle, **save_meta)
+                game_steps=result.steps, period=problem.period, idle=problem.idle,
+                reached_info=problem.reached_info, **save_meta)
     path = folder.path("controller.redax")
     if result.interrupted and result.reason and (
             "memory" in result.reason or "KeyboardInterrupt" in result.reason):
@@ -250,7 +249,7 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
         report = validate(env, policy, episodes=args.episodes,
                           max_steps=None if fallback is not None else result.steps + 1,
                           seed=args.seed, winning=result.controller, progress=progress,
-                          reached=reached)
+                          reached=reached_by(problem.reached_info))
     from_reset = None
     if args.reset_episodes > 0:
         with watch.time("rollout_from_reset"):
@@ -258,6 +257,13 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
                                              seed=args.seed, progress=progress)
     return Run(problem, comps, result, report, watch, folder.final("controller.redax"),
                from_reset)
+
+
+def reached_by(key: str | None) -> Callable[[dict[str, Any]], bool] | None:
+    """`validate`'s `reached`: the environment's step info holds `key` true (None: no key)."""
+    if key is None:
+        return None
+    return lambda info: bool(info.get(key))
 
 
 def cheapest(cost: Callable[[dict[str, Any]], float] | None) -> Any:

@@ -115,7 +115,7 @@ def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
     env_kwargs = {**problem.env_kwargs, "engine_noise": args.engine_noise}
     run = synthesize_then_rollout(problem, system, sampler, overapprox, args, folder,
                                   mode=args.pre, budgets=budgets, env_kwargs=env_kwargs,
-                                  reached=touched_down, preset=args.preset)
+                                  preset=args.preset)
     comps = run.components
     summary = summary_of(
         run, preset=args.preset, predecessor=args.pre, engine_noise=args.engine_noise,
@@ -134,12 +134,7 @@ def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
     return exit_code(summary, args.require_success)
 
 
-def touched_down(info: dict) -> bool:
-    """The landing target is a touchdown: the lander has touched the ground (in any frame)."""
-    return bool(info.get("touched"))
-
-
-def figures(folder: OutputFolder, problem, run) -> list[str]:
+def figures(folder: OutputFolder, problem, run) -> None:
     """Winning-set slices, trajectories from the winning set and from resets, the game trace."""
     names = ("winning_set.png", "trajectories.png", "landings.png", "trace.png")
     paths = [folder.path(n) for n in names]
@@ -151,11 +146,8 @@ def figures(folder: OutputFolder, problem, run) -> list[str]:
     if run.from_reset is not None:
         plot_landings(run.from_reset, path=paths[2],
                       title=f"lunar lander ({run.problem.name}): flights from env.reset()")
-    else:
-        paths.remove(paths[2])
     plot_trace([r.states for r in result.trace], [r.nodes for r in result.trace],
-               path=paths[-1], title="lunar lander landing game")
-    return paths
+               path=paths[3], title="lunar lander landing game")
 
 
 if __name__ == "__main__":

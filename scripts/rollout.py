@@ -20,7 +20,12 @@ from typing import Any
 import gymnasium
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import closed_loop_summary, from_reset_summary, run_main  # noqa: E402
+from common import (  # noqa: E402
+    closed_loop_summary,
+    from_reset_summary,
+    reached_by,
+    run_main,
+)
 from flags import new_file, whole  # noqa: E402
 
 import envs  # noqa: E402,F401  (registers the environments)
@@ -149,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         report = validate(env, policy, episodes=args.episodes, seed=args.seed,
                           winning=controller, max_steps=None if idle else steps,
-                          reached=lambda info: bool(info.get("touched")))
+                          reached=reached_by(meta.get("reached_info")))
         starts = [{"options": {"state": s}} for s in report.initial_states[: args.gif_episodes]]
     print(report.summary())
     if args.gif:
