@@ -96,9 +96,12 @@ LANDER_PRESETS: dict[str, LanderPreset] = {
 def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
                    preset: str = "small", period: int | None = None,
                    target: Mapping[str, tuple[float, float]] | None = None,
-                   mgr: Manager | None = None) -> Problem:
+                   mgr: Manager | None = None,
+                   region: Mapping[str, tuple[float, float]] | None = None,
+                   bits: Mapping[str, int] | None = None) -> Problem:
     """The landing problem on a preset's grid (see the module), `period` frames per step
-    (default: the preset's).
+    (default: the preset's); `region` replaces some bounds of LANDING_REGION and `bits` some
+    of the preset's bits (states outside `region` are lost).
 
     `to_action(u1, u2)` maps the paper's engine powers to environment actions (pass
     `envs.paper_to_action`). Controls: `u1` indexes LANDER_U1 (a `DiscreteSet(4)`), `u2` is a
@@ -110,9 +113,13 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
     period = pre.period if period is None else period
     if isinstance(period, bool) or not isinstance(period, int) or period < 1:
         raise SynthesisError(f"period must be a positive number of frames, got {period!r}")
-    b = dict(pre.bits)
+    if set(bits or {}) - set(STATES):
+        raise SynthesisError(f"unknown lander states {sorted(set(bits) - set(STATES))} in bits; "
+                             f"the states are {list(STATES)}")
+    b = {**pre.bits, **(bits or {})}
+    bounds = landing_region(region)
     mgr = Manager() if mgr is None else mgr
-    sp = {n: DynamicCover(*LANDING_REGION[n]) for n in STATES}
+    sp = {n: DynamicCover(*bounds[n]) for n in STATES}
     u1, u2 = DiscreteSet(len(LANDER_U1)), EmbeddedGrid(3, LANDER_U2[0], LANDER_U2[-1])
     u1_values = np.asarray(LANDER_U1)
 
@@ -145,7 +152,7 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
         name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=b,
         specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
         env_id="redax/LunarLander-v0", env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE),
-        safe_box={"py": (0.0, LANDING_REGION["py"][1])}, cost=fuel, reached_info="touched")
+        safe_box={"py": (0.0, bounds["py"][1])}, cost=fuel, reached_info="touched")
 
 
 def fuel(c: Mapping[str, float]) -> float:
@@ -161,9 +168,21 @@ def lander_sound() -> SoundBox:
     return SoundBox(lander_box)
 
 
-def lander_model() -> LanderModel:
-    """The identified model over LANDING_REGION (its bounds are the range of unread states)."""
-    return LanderModel(np.array([LANDING_REGION[n] for n in STATES]))
+def landing_region(region: Mapping[str, tuple[float, float]] | None = None
+                   ) -> dict[str, tuple[float, float]]:
+    """LANDING_REGION with some bounds replaced (unknown state names are refused)."""
+    unknown = set(region or {}) - set(STATES)
+    if unknown:
+        raise SynthesisError(f"unknown lander states {sorted(unknown)} in region; the states "
+                             f"are {list(STATES)}")
+    return {**LANDING_REGION, **{n: (float(a), float(b)) for n, (a, b) in (region or {}).items()}}
+
+
+def lander_model(region: Mapping[str, tuple[float, float]] | None = None) -> LanderModel:
+    """The identified model over `landing_region(region)` (its bounds are the range of unread
+    states)."""
+    bounds = landing_region(region)
+    return LanderModel(np.array([bounds[n] for n in STATES]))
 
 
 def lander_action(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray]
