@@ -15,7 +15,9 @@ is run under four quantifier prefixes Q, i.e. four answers to who chooses the ma
     fixed u1 = c      E u2        the main engine held at LANDER_U1[c]
 
 A decomposition of the 6-D game into a horizontal and a vertical game that share nothing but
-the inputs needs a non-empty invariant under "vertical-first" or "robust". The script then
+the inputs needs a non-empty invariant under "vertical-first" or "robust"; one that lets the
+two take turns at the main engine needs one under "alternating" (the chain chooses both
+engines on even steps and a u2 robust to every u1 on odd ones). The script then
 runs the controlled reach game to the controlled invariant and reports which fraction of the
 environment's start box (its horizontal part) each level wins: the number of steps the
 horizontal chain needs, which the descent must leave it.
@@ -74,6 +76,22 @@ def invariant(pb, pre: DecompCPre, safe: Interface, prefix: str, cap: int = 200
     return z, cap
 
 
+def alternating_invariant(pb, pre: DecompCPre, safe: Interface, cap: int = 200
+                          ) -> tuple[object, object, int]:
+    """The invariant when the chain chooses the main engine every other step only: the
+    greatest fixed point of `Z_e = S & E u1 E u2 pairs(Z_o)`, `Z_o = S & E u2 A u1 pairs(Z_e)`
+    (e: the chain's step, o: the descent's step)."""
+    own, other = quantifiers(pb, "controlled"), quantifiers(pb, "robust")
+    ze = zo = safe.pred
+    for k in range(1, cap + 1):
+        ne = ze & own(pre.pairs_node(zo)) & safe.pred
+        no = zo & other(pre.pairs_node(ze)) & safe.pred
+        if (ne, no) == (ze, zo):
+            return ze, zo, k
+        ze, zo = ne, no
+    return ze, zo, cap
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bits", default="7,6,4,5", help="bits of px,vx,theta,omega")
@@ -114,6 +132,12 @@ def main() -> None:
                                      "cpu_s": round(time.process_time() - t, 1)}
         print(f"{name:>15}: invariant {cells(z):>9,} of {out['touchdown_box_cells']:,} cells "
               f"({k} iterations)", flush=True)
+    t = time.process_time()
+    ze, zo, k = alternating_invariant(pb, pre, safe)
+    out["invariant[alternating]"] = {"cells_chain_step": cells(ze), "cells_descent_step": cells(zo),
+                                     "iterations": k, "cpu_s": round(time.process_time() - t, 1)}
+    print(f"    alternating: invariant {cells(ze):>9,} (chain's step) / {cells(zo):,} (descent's "
+          f"step) ({k} iterations)", flush=True)
     game = SafetyGame(pre, safe).run(progress=False)
     if game.winning.pred != inv["controlled"]:
         raise SystemExit("the controlled invariant differs from SafetyGame's: a bug")
