@@ -72,7 +72,11 @@ class Checkpoint:
         return self.seconds is not None and since >= self.seconds
 
 
-def as_checkpoint(spec: Checkpoint | str | os.PathLike | None) -> Checkpoint | None:
+CheckpointLike = Checkpoint | str | os.PathLike[str]
+"""Where to save: a `Checkpoint`, or a path (saved every iteration)."""
+
+
+def as_checkpoint(spec: CheckpointLike | None) -> Checkpoint | None:
     """A `Checkpoint` from a path (saved every iteration) or a `Checkpoint`."""
     if spec is None or isinstance(spec, Checkpoint):
         return spec
@@ -93,6 +97,10 @@ class GameCheckpoint:
     fixed_point: bool = False
     controller: Any = None
     payload: dict[str, Any] = field(default_factory=dict)
+
+
+ResumeLike = GameCheckpoint | str | os.PathLike[str]
+"""What a game resumes from: a loaded `GameCheckpoint`, or the path of one."""
 
 
 def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
@@ -165,7 +173,7 @@ class SamplingCheckpoint:
     """Finished sampling tasks, saved to `checkpoint.path` (an `.npz` file) every `every`
     tasks or `seconds` seconds and on `flush`; earlier results are read at construction."""
 
-    def __init__(self, checkpoint: Checkpoint | str | os.PathLike) -> None:
+    def __init__(self, checkpoint: CheckpointLike) -> None:
         self.checkpoint = as_checkpoint(checkpoint)
         self.results: dict[str, tuple[np.ndarray, ...]] = {}
         self._unsaved, self._last, self._cost = 0, time.monotonic(), 0.0

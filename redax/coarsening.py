@@ -74,7 +74,7 @@ class CoarseningPre(Predecessor):
             var, k = split_bit(b)
             if var in prec:
                 prec[var] = max(prec[var], k + 1)
-        return Interface._make(self.mgr, self.state_spaces, {}, z,
+        return Interface.from_checked(self.mgr, self.state_spaces, {}, z,
                                {x: prec[x] for x in self.state_spaces})
 
     def pairs_node(self, z: Node) -> Node:

@@ -85,7 +85,7 @@ class MemorylessController:
     @property
     def winning_set(self) -> Interface:
         """The winning states as a sink interface."""
-        return Interface._make(self.mgr, self.states, {}, self.winning,
+        return Interface.from_checked(self.mgr, self.states, {}, self.winning,
                                {x: self.prec[x] for x in self.states})
 
     @property

@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from redax import ops
 from redax.bdd import Manager, Node, split_bit
 from redax.errors import (
     NotASinkError,
@@ -27,10 +28,6 @@ from redax.errors import (
     UnknownVariableError,
 )
 from redax.spaces import Box, Space
-
-
-def _as_names(names: str | Iterable[str]) -> list[str]:
-    return [names] if isinstance(names, str) else list(names)
 
 
 def _precision(name: str, space: Space, nbits: int | None) -> int:
@@ -103,10 +100,16 @@ class Interface:
         self.meta = dict(meta or {})
 
     @classmethod
-    def _make(cls, mgr: Manager, inputs: Mapping[str, Space], outputs: Mapping[str, Space],
-              pred: Node, prec: Mapping[str, int], meta: Mapping[str, Any] | None = None
-              ) -> Interface:
-        """Internal constructor for operator results: the signature is already known to be valid."""
+    def from_checked(cls, mgr: Manager, inputs: Mapping[str, Space],
+                     outputs: Mapping[str, Space], pred: Node, prec: Mapping[str, int],
+                     meta: Mapping[str, Any] | None = None) -> Interface:
+        """An interface from parts the caller has already checked, in O(1) BDD work.
+
+        For results of operators on valid interfaces: the caller vouches that inputs and outputs
+        are disjoint and registered in `mgr`, that `pred` reads only their bits, below `prec`,
+        and holds valid codes only (`pred == pred & valid()`). Nothing is checked or conjoined;
+        use the constructor for anything else.
+        """
         obj = cls.__new__(cls)
         obj.mgr, obj.inputs, obj.outputs, obj.pred = mgr, dict(inputs), dict(outputs), pred
         obj.prec = {v: prec[v] for v in (*inputs, *outputs)}
@@ -213,9 +216,7 @@ class Interface:
     # ---------------------------------------------------------------- semantics
     def nb(self) -> Interface:
         """The sink of non-blocking inputs `Eo. F`."""
-        from redax.ops import nonblock
-
-        return nonblock(self)
+        return ops.nonblock(self)
 
     def count_nb(self) -> int:
         """Number of non-blocking input cells, in this interface's own grid."""
@@ -242,27 +243,19 @@ class Interface:
     # ---------------------------------------------------------------- operators
     def __rshift__(self, other: Interface) -> Interface:
         """Series composition: self's outputs feed other's inputs."""
-        from redax.ops import series
-
-        return series(self, other)
+        return ops.series(self, other)
 
     def __mul__(self, other: Interface) -> Interface:
         """Parallel composition: no variable connects the two."""
-        from redax.ops import parallel
-
-        return parallel(self, other)
+        return ops.parallel(self, other)
 
     def __or__(self, other: Interface) -> Interface:
         """Shared refinement."""
-        from redax.ops import refine
-
-        return refine(self, other)
+        return ops.refine(self, other)
 
     def __le__(self, other: Interface) -> bool:
         """`self <= other`: self is an abstraction of other."""
-        from redax.ops import refines
-
-        return refines(self, other)
+        return ops.refines(self, other)
 
     def __ge__(self, other: Interface) -> bool:
         return other.__le__(self)

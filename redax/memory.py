@@ -57,7 +57,7 @@ class AutomatonController:
     @property
     def winning_set(self) -> Interface:
         """The system states that win from the start, as a sink."""
-        return Interface._make(self.mgr, self.states, {}, self.winning,
+        return Interface.from_checked(self.mgr, self.states, {}, self.winning,
                                {x: self.prec[x] for x in self.states})
 
     @property

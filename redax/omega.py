@@ -24,23 +24,28 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from redax.bdd import Node, is_memory_error
+from redax.bdd import Node
 from redax.controller import MemorylessController
 from redax.games import (
     GameResult,
     IterationRecord,
     ReachGame,
     SafetyGame,
-    _bar,
+    _Driver,
     _Game,
-    interruption,
+    _Sets,
 )
 from redax.interface import Interface
 from redax.predecessors import Predecessor
 
 
-class _Nested(_Game):
-    """The loop both nested games share: outer iterations, each running an inner game."""
+class _Nested(_Sets):
+    """The loop both nested games share: outer iterations, each running an inner game.
+
+    A nested game defines its outer bookkeeping: `_start()`, `_iterate(state)` (the outer
+    iterate), `_outer(state, progress, time_budget)` (one outer iteration: the new state and
+    whether it stalled, or None when the inner game was interrupted) and
+    `_final_controller(state, sound)`."""
 
     _inner_reason: str | None = None
 
@@ -50,55 +55,27 @@ class _Nested(_Game):
         """Iterate the outer fixed point until it stalls, `steps` outer iterations, or an
         interruption; `callback(record)` sees each outer iteration, inner games run with the
         remaining time budget."""
-        t_start = time.perf_counter()
         state = self._start()
         trace: list[IterationRecord] = []
-        fixed, interrupted, reason = False, False, None
-        bar = _bar(progress, steps, self.kind)
-        try:
+        fixed = False
+        with _Driver(self.kind, steps, progress, callback, time_budget) as drive:
             while steps is None or len(trace) < steps:
                 t0 = time.perf_counter()
-                left = None if time_budget is None else max(
-                    0.0, time_budget - (t0 - t_start))
-                got = self._outer(state, progress, left)
+                got = self._outer(state, progress, drive.left())
                 if got is None:  # the inner game was interrupted
-                    interrupted, reason = True, self._inner_reason
+                    drive.interrupt(self._inner_reason)
                     break
-                new_state, stalled = got
-                z = self._iterate(new_state)
-                rec = IterationRecord(len(trace) + 1, self.mgr.count(z & self._valid, self._nbits),
-                                      self.mgr.dag_size(z), time.perf_counter() - t0)
-                state = new_state
+                state, fixed = got
+                rec = self._record(len(trace) + 1, self._iterate(state),
+                                   time.perf_counter() - t0)
                 trace.append(rec)
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(states=rec.states, nodes=rec.nodes)
-                if callback is not None:
-                    callback(rec)
-                if stalled:
-                    fixed = True
+                drive.report(rec)
+                if fixed or drive.out_of_time():
                     break
-                if time_budget is not None and time.perf_counter() - t_start > time_budget:
-                    interrupted, reason = True, f"time budget of {time_budget} s exhausted"
-                    break
-        except (KeyboardInterrupt, Exception) as exc:
-            reason = interruption(exc)
-            if reason is None:
-                raise
-            interrupted = True
-        finally:
-            if bar is not None:
-                bar.close()
         sound = fixed or self.kind == "co-buchi"
-        controller = None
-        try:
-            controller = self._final_controller(state, sound)
-        except Exception as exc:
-            if not is_memory_error(exc):
-                raise
-            reason = (reason or "") + "; no controller: BDD memory cap hit"
+        controller = drive.controller(lambda: self._final_controller(state, sound))
         return GameResult(self._sink(self._iterate(state)), len(trace), fixed, controller, trace,
-                          interrupted, reason, sound)
+                          drive.interrupted, drive.reason, sound)
 
     def _inner(self, game: _Game, progress: bool, time_budget: float | None) -> GameResult | None:
         res = game.run(progress=progress, time_budget=time_budget)
@@ -108,8 +85,8 @@ class _Nested(_Game):
         return res
 
     def _as_sink(self, node: Node) -> Interface:
-        return Interface._make(self.mgr, self.states, {}, node,
-                               {x: self.prec[x] for x in self.states})
+        return Interface.from_checked(self.mgr, self.states, {}, node,
+                                      {x: self.prec[x] for x in self.states})
 
 
 class BuchiGame(_Nested):

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from redax.bdd import bit_name
 from redax.errors import (
@@ -22,7 +23,13 @@ from redax.errors import (
     SignatureMismatchError,
     UnknownVariableError,
 )
-from redax.interface import Interface, _as_names
+
+if TYPE_CHECKING:  # the operators build results with their operand's own class
+    from redax.interface import Interface
+
+
+def _as_names(names: str | Iterable[str]) -> list[str]:
+    return [names] if isinstance(names, str) else list(names)
 
 
 def _same_manager(*fs: Interface) -> None:
@@ -54,7 +61,7 @@ def ohide(names: str | Iterable[str], f: Interface) -> Interface:
     _check_members(f, names, f.outputs, "outputs")
     pred = f.mgr.exist(f.mgr.bits_of(names), f.pred)
     outs = {k: s for k, s in f.outputs.items() if k not in names}
-    return Interface._make(f.mgr, f.inputs, outs, pred, f.prec, f.meta)
+    return type(f).from_checked(f.mgr, f.inputs, outs, pred, f.prec, f.meta)
 
 
 def ihide(names: str | Iterable[str], f: Interface) -> Interface:
@@ -65,13 +72,13 @@ def ihide(names: str | Iterable[str], f: Interface) -> Interface:
     _check_members(f, names, f.inputs, "inputs")
     pred = f.mgr.exist(f.mgr.bits_of(names), f.pred)
     ins = {k: s for k, s in f.inputs.items() if k not in names}
-    return Interface._make(f.mgr, ins, {}, pred, f.prec, f.meta)
+    return type(f).from_checked(f.mgr, ins, {}, pred, f.prec, f.meta)
 
 
 def nonblock(f: Interface) -> Interface:
     """The sink of non-blocking inputs `nb(F) = Eo. F`."""
     pred = f.mgr.exist(f.mgr.bits_of(f.outputs), f.pred)
-    return Interface._make(f.mgr, f.inputs, {}, pred, f.prec)
+    return type(f).from_checked(f.mgr, f.inputs, {}, pred, f.prec)
 
 
 # ---------------------------------------------------------------------------------- composition
@@ -111,7 +118,7 @@ def _compose2(f1: Interface, f2: Interface) -> Interface:
         pred &= ~mgr.and_exists(up.pred, ~nb_down, mgr.bits_of(up.outputs))
     inputs = {k: s for k, s in {**up.inputs, **down.inputs}.items() if k not in io}
     outputs = {**up.outputs, **down.outputs}
-    return Interface._make(mgr, inputs, outputs, pred, _merge_prec(up, down))
+    return type(up).from_checked(mgr, inputs, outputs, pred, _merge_prec(up, down))
 
 
 def topological(fs: Sequence[Interface]) -> list[Interface]:
@@ -176,7 +183,7 @@ def rename(f: Interface, mapping: Mapping[str, str]) -> Interface:
     ins = {mapping.get(k, k): s for k, s in f.inputs.items()}
     outs = {mapping.get(k, k): s for k, s in f.outputs.items()}
     prec = {mapping.get(k, k): n for k, n in f.prec.items()}
-    return Interface._make(mgr, ins, outs, pred, prec, f.meta)
+    return type(f).from_checked(mgr, ins, outs, pred, prec, f.meta)
 
 
 # ---------------------------------------------------------------------------------- refinement
@@ -212,7 +219,8 @@ def refine(f1: Interface, f2: Interface, check: bool = True) -> Interface:
     mgr = f1.mgr
     obits = mgr.bits_of(f1.outputs)
     if not obits:  # sinks: refinement is disjunction
-        return Interface._make(mgr, f1.inputs, {}, f1.pred | f2.pred, _merge_prec(f1, f2), f1.meta)
+        return type(f1).from_checked(mgr, f1.inputs, {}, f1.pred | f2.pred, _merge_prec(f1, f2),
+                                     f1.meta)
     if check:
         gap = _refinability_gap(f1, f2)
         if gap != mgr.false:
@@ -222,7 +230,7 @@ def refine(f1: Interface, f2: Interface, check: bool = True) -> Interface:
             )
     nb1, nb2 = mgr.exist(obits, f1.pred), mgr.exist(obits, f2.pred)
     pred = (nb1 | nb2) & (~nb1 | f1.pred) & (~nb2 | f2.pred)
-    return Interface._make(mgr, f1.inputs, f1.outputs, pred, _merge_prec(f1, f2), f1.meta)
+    return type(f1).from_checked(mgr, f1.inputs, f1.outputs, pred, _merge_prec(f1, f2), f1.meta)
 
 
 def refine_all(fs: Sequence[Interface], check: bool = True) -> Interface:
@@ -296,4 +304,4 @@ def coarsen(f: Interface, bits: Mapping[str, int]) -> Interface:
     if in_lsb:
         nb = mgr.exist(mgr.bits_of(f.outputs), f.pred)
         pred &= mgr.forall(in_lsb, nb)
-    return Interface._make(mgr, f.inputs, f.outputs, pred, prec, f.meta)
+    return type(f).from_checked(mgr, f.inputs, f.outputs, pred, prec, f.meta)

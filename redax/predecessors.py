@@ -39,7 +39,11 @@ class Predecessor:
 
     Attributes: `mgr`, `states` (list of `(x, x_next)`), `control` (list of input names),
     `state_spaces`, `control_spaces` (name -> space), `prec` (name -> bits at which the dynamics
-    read each state and control variable).
+    read each state and control variable), and `last_coarsened`: whether the last `pairs_node`
+    used coarsened dynamics or a coarsened Z (always False for an exact predecessor; games put
+    it in their trace). Methods: the BDD-level `pairs_node`, `pre_node`, `nonblocking_node`;
+    the hooks games call, `on_fixed_point`, `progress_state`, `restore_progress`; `coarsened`;
+    and the interface-level `__call__` and `pairs`.
     """
 
     mgr: Manager
@@ -48,6 +52,7 @@ class Predecessor:
     state_spaces: dict[str, Space]
     control_spaces: dict[str, Space]
     prec: dict[str, int]
+    last_coarsened: bool = False
 
     # ------------------------------------------------------------------ BDD level
     def pairs_node(self, z: Node) -> Node:
@@ -129,7 +134,7 @@ class Predecessor:
         if with_inputs:
             inputs.update(self.control_spaces)
             prec.update({u: self.prec[u] for u in self.control})
-        return Interface._make(self.mgr, inputs, {}, node, prec)
+        return Interface.from_checked(self.mgr, inputs, {}, node, prec)
 
     def __call__(self, z: Interface) -> Interface:
         """`cpre(Z)`: the sink over x of states with an input that robustly leads into Z."""

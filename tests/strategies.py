@@ -207,7 +207,7 @@ class AbstractionSpec:
         extra = table_bdd(mgr, ibits + obits, self.extra) & f.valid()
         nb = mgr.exist(obits, f.pred)
         pred = ~blocked & nb & (f.pred | extra)
-        return Interface._make(mgr, f.inputs, f.outputs, pred, f.prec, f.meta)
+        return Interface.from_checked(mgr, f.inputs, f.outputs, pred, f.prec, f.meta)
 
 
 def abstractions(of: Signature | Interface) -> st.SearchStrategy[AbstractionSpec]:

@@ -39,7 +39,7 @@ def sample_interfaces(mgr: Manager, s, rows) -> list[Interface]:
     o = product_bdds(mgr, outs, s.out_lo[rows], s.out_hi[rows])
     sig = ({a.name: a.space for a in ins}, {a.name: a.space for a in outs})
     prec = {a.name: a.bits for a in (*ins, *outs)}
-    return [Interface._make(mgr, *sig, a & b, prec) for a, b in zip(i, o, strict=True)]
+    return [Interface.from_checked(mgr, *sig, a & b, prec) for a, b in zip(i, o, strict=True)]
 
 
 @pytest.mark.parametrize("which", [0, 2])

@@ -26,7 +26,7 @@ def reference(mgr: Manager, s: Samples) -> Interface:
     sig_in = {a.name: a.space for a in ins}
     sig_out = {a.name: a.space for a in outs}
     prec = {a.name: a.bits for a in (*ins, *outs)}
-    parts = [Interface._make(mgr, sig_in, sig_out, i & o, prec)
+    parts = [Interface.from_checked(mgr, sig_in, sig_out, i & o, prec)
              for i, o, ok in zip(i_nodes, o_nodes, s.ok, strict=True) if ok]
     return refine_all(parts)
 
