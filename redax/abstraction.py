@@ -43,6 +43,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from redax.bdd import Manager
+from redax.checkpoint import CheckpointLike, SamplingCheckpoint, task_key
 from redax.errors import (
     NotRefinableError,
     SignatureMismatchError,
@@ -182,7 +183,25 @@ def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
 
 
 # ------------------------------------------------------------------------------ sampling
-def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
+@dataclass(frozen=True)
+class SamplingPlan:
+    """Where each variable of a spec takes its values from in a system (`_resolve`).
+
+    `in_states`: simulator state column -> input axis; `in_controls`: the input axes of
+    control points; `outs`: each output axis with its simulator state column; `hidden`: the
+    values of each hidden control; `bounds` (d, 2): the domain every sample covers in each
+    state; `controls`: the system's control names, in its column order.
+    """
+
+    in_states: dict[int, Axis]
+    in_controls: list[Axis]
+    outs: list[tuple[Axis, int]]
+    hidden: dict[str, Sequence[float]]
+    bounds: np.ndarray
+    controls: list[str]
+
+
+def _resolve(spec: InterfaceSpec, system: System) -> SamplingPlan:
     """Check the spec against the system; where each variable's values come from."""
     states, controls = list(system.state_names), list(system.control_names)
     if int(spec.period) != spec.period or spec.period < 1:
@@ -216,6 +235,13 @@ def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
     if stray:
         raise UnknownVariableError(f"state_map names {sorted(stray)}, which are not variables "
                                    f"of the interface")
+    return SamplingPlan(in_states, in_controls, outs, _hidden_controls(spec, in_controls, controls),
+                        _hidden_bounds(spec, system), controls)
+
+
+def _hidden_controls(spec: InterfaceSpec, in_controls: list[Axis], controls: list[str]
+                     ) -> dict[str, Sequence[float]]:
+    """The spec's hidden controls, checked: with the inputs they name every control."""
     hidden = dict(spec.hidden_controls)
     if spec.to_controls is None and set(hidden) - set(controls):
         raise UnknownVariableError(f"hidden controls {sorted(set(hidden) - set(controls))} are "
@@ -229,6 +255,12 @@ def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
             raise SignatureMismatchError(
                 f"controls {missing} are neither inputs nor hidden controls; give their values "
                 f"in hidden_controls so that every sample covers them")
+    return hidden
+
+
+def _hidden_bounds(spec: InterfaceSpec, system: System) -> np.ndarray:
+    """The system's state bounds (d, 2), with the spec's hidden states' domains put in."""
+    states = list(system.state_names)
     bounds = np.array(system.state_bounds, dtype=float)
     for name, (lo, hi) in spec.hidden_states.items():
         if name not in states:
@@ -236,30 +268,29 @@ def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
         if not lo <= hi:
             raise SpaceError(f"hidden state {name!r} has an empty domain [{lo}, {hi}]")
         bounds[states.index(name)] = (lo, hi)
-    return {"in_states": in_states, "in_controls": in_controls, "outs": outs,
-            "hidden": hidden, "bounds": bounds, "controls": controls}
+    return bounds
 
 
-def _control_rows(spec: InterfaceSpec, plan: dict, axes: list[Axis], lo: np.ndarray
+def _control_rows(spec: InterfaceSpec, plan: SamplingPlan, axes: list[Axis], lo: np.ndarray
                   ) -> tuple[np.ndarray, int]:
     """Simulator controls (N * C, m) of every sample and hidden-control combination."""
     n = len(lo)
-    combos = list(itertools.product(*plan["hidden"].values())) or [()]
+    combos = list(itertools.product(*plan.hidden.values())) or [()]
     values: dict[str, np.ndarray] = {}
-    for a in plan["in_controls"]:
+    for a in plan.in_controls:
         v = axes.index(a)
         points = a.space.cell_bounds(lo[:, v], a.bits)[0]
         values[a.name] = np.repeat(points, len(combos))
-    for k, name in enumerate(plan["hidden"]):
+    for k, name in enumerate(plan.hidden):
         values[name] = np.tile(np.array([c[k] for c in combos], dtype=float), n)
     if spec.to_controls is not None:
         u = np.asarray(spec.to_controls(values), dtype=float).reshape(n * len(combos), -1)
     else:
-        u = np.zeros((n * len(combos), len(plan["controls"])))
-        for a in plan["in_controls"]:
-            u[:, plan["controls"].index(spec.source(a.name))] = values[a.name]
-        for name in plan["hidden"]:
-            u[:, plan["controls"].index(name)] = values[name]
+        u = np.zeros((n * len(combos), len(plan.controls)))
+        for a in plan.in_controls:
+            u[:, plan.controls.index(spec.source(a.name))] = values[a.name]
+        for name in plan.hidden:
+            u[:, plan.controls.index(name)] = values[name]
     return u, len(combos)
 
 
@@ -274,7 +305,7 @@ def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi:
 def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
            overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
            chunk_size: int = 4096, seed: int = 0, progress: bool = False,
-           checkpoint: Any = None) -> Samples:
+           checkpoint: CheckpointLike | SamplingCheckpoint | None = None) -> Samples:
     """Draw the samples of `spec` and over-approximate their successors (no BDD work).
 
     Chunks of about `chunk_size` simulated boxes (whole samples, each simulated once per
@@ -288,14 +319,14 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     axes = spec.axes("inputs")
     in_lo, in_hi = sampler.ranges(axes)
     n, d = len(in_lo), len(system.state_names)
-    lo = np.repeat(plan["bounds"][None, :, 0], n, axis=0)
-    hi = np.repeat(plan["bounds"][None, :, 1], n, axis=0)
-    for i, a in plan["in_states"].items():
+    lo = np.repeat(plan.bounds[None, :, 0], n, axis=0)
+    hi = np.repeat(plan.bounds[None, :, 1], n, axis=0)
+    for i, a in plan.in_states.items():
         v = axes.index(a)
         lo[:, i], hi[:, i] = cell_box(a.space, a.bits, in_lo[:, v], in_hi[:, v])
     u, ncombo = _control_rows(spec, plan, axes, in_lo)
     lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
-    cols = [i for _, i in plan["outs"]]
+    cols = [i for _, i in plan.outs]
     rows = max(1, chunk_size // ncombo) * ncombo
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
               int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
@@ -313,7 +344,7 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     out_lo = np.empty((n, k), np.int64)
     out_hi = np.empty((n, k), np.int64)
     ok = np.ones(n, dtype=bool)
-    for w, (a, _) in enumerate(plan["outs"]):
+    for w, (a, _) in enumerate(plan.outs):
         out_lo[:, w], out_hi[:, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w], yhi[:, w])
         ok &= okw
     meta = {"sampler": repr(sampler), "overapprox": overapprox.label,
@@ -324,13 +355,12 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
 
 
 def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
-                      progress: bool, checkpoint: Any) -> list[Any]:
+                      progress: bool, checkpoint: CheckpointLike | SamplingCheckpoint | None
+                      ) -> list[tuple[np.ndarray, np.ndarray]]:
     """`run_tasks` of the successor tasks, skipping (and recording) those in `checkpoint`."""
     if checkpoint is None:
         return run_tasks(_successor_task, tasks, shared, executor, large=large,
                          progress=progress)
-    from redax.checkpoint import SamplingCheckpoint, task_key
-
     store = checkpoint if isinstance(checkpoint, SamplingCheckpoint) else \
         SamplingCheckpoint(checkpoint)
     keys = [task_key(t, repr(shared[0])) for t in tasks]
@@ -407,8 +437,8 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
 def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler,
              overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
              chunk_size: int = 4096, seed: int = 0, check: bool = True,
-             method: str = "auto", progress: bool = False, checkpoint: Any = None
-             ) -> Interface:
+             method: str = "auto", progress: bool = False,
+             checkpoint: CheckpointLike | SamplingCheckpoint | None = None) -> Interface:
     """Sample `system` as `spec` says and merge the samples by shared refinement.
 
     `meta` of the result records the sampler, the over-approximator, whether it is `sound`, and

@@ -29,8 +29,18 @@ from typing import Any
 import numpy as np
 
 from redax.bdd import Manager, Node
+from redax.controller import MemorylessController
 from redax.errors import PersistError
-from redax.persist import Bundle, atomic_write, read_bundle, read_document, write_bundle
+from redax.persist import (
+    Bundle,
+    atomic_write,
+    controller_from,
+    controller_parts,
+    read_bundle,
+    read_document,
+    write_bundle,
+)
+from redax.spaces import Space
 
 GAME_KIND = "game-checkpoint"
 
@@ -95,7 +105,7 @@ class GameCheckpoint:
     roots: dict[str, Node]
     trace: list[dict[str, Any]]
     fixed_point: bool = False
-    controller: Any = None
+    controller: MemorylessController | None = None
     payload: dict[str, Any] = field(default_factory=dict)
 
 
@@ -104,9 +114,9 @@ ResumeLike = GameCheckpoint | str | os.PathLike[str]
 
 
 def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
-                         variables: Mapping[str, Any], z: Node, roots: Mapping[str, Node],
+                         variables: Mapping[str, Space], z: Node, roots: Mapping[str, Node],
                          trace: list[dict[str, Any]], fixed_point: bool,
-                         controller: Any = None, stalled: bool = False,
+                         controller: MemorylessController | None = None, stalled: bool = False,
                          predecessor: Mapping[str, Any] | None = None,
                          config: Mapping[str, Any] | None = None) -> None:
     """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
@@ -116,33 +126,26 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
     all_roots = {"z": z, **{f"state:{k}": v for k, v in roots.items()}}
     ctrl = None
     if controller is not None:
-        all_roots["controller:allowed"] = controller.allowed
-        all_roots.update({f"controller:level_{k}": v for k, v in enumerate(controller.levels)})
-        ctrl = {"states": list(controller.states), "controls": list(controller.controls),
-                "prec": controller.prec, "levels": len(controller.levels),
-                "kind": controller.kind, "sound": bool(controller.sound)}
+        ctrl_roots, ctrl = controller_parts(controller, _CONTROLLER)
+        all_roots.update(ctrl_roots)
     payload = {"game": kind, "state_roots": list(roots), "trace": trace,
                "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl,
                "predecessor": dict(predecessor or {}), "config": dict(config or {})}
     write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
 
 
+_CONTROLLER = "controller:"
+"""The prefix of the controller's roots in a game checkpoint."""
+
+
 def load_game_checkpoint(path: str | os.PathLike, mgr: Manager | None = None) -> GameCheckpoint:
     """Read a game checkpoint (into `mgr`, or a fresh manager)."""
-    from redax.controller import MemorylessController
-
     mgr, b = read_bundle(path, mgr, kind=GAME_KIND)
     p = b.payload
     try:
         roots = {k: b.roots[f"state:{k}"] for k in p["state_roots"]}
-        controller = None
         c = p.get("controller")
-        if c is not None:
-            levels = [b.roots[f"controller:level_{k}"] for k in range(int(c["levels"]))]
-            controller = MemorylessController(
-                mgr, {x: b.variables[x] for x in c["states"]},
-                {u: b.variables[u] for u in c["controls"]}, c["prec"],
-                b.roots["controller:allowed"], levels, c["kind"], c["sound"])
+        controller = None if c is None else controller_from(mgr, b, c, _CONTROLLER)
         return GameCheckpoint(p["game"], b.roots["z"], roots, list(p["trace"]),
                               bool(p["fixed_point"]), controller, p)
     except KeyError as exc:

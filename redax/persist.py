@@ -18,12 +18,17 @@ import re
 import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO
+from typing import TYPE_CHECKING, Any, BinaryIO
 
-from redax.bdd import Manager, Node
+from redax.automaton import Automaton
+from redax.bdd import Manager, Node, split_bit
+from redax.controller import MemorylessController
 from redax.errors import PersistError
 from redax.interface import Interface
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+
+if TYPE_CHECKING:  # redax.memory imports (through the pipeline) redax.checkpoint, which needs us
+    from redax.memory import AutomatonController
 
 FORMAT = "redax"
 FORMAT_VERSION = 1
@@ -220,8 +225,6 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
 
 def _declare_in_order(mgr: Manager, order: list[str]) -> None:
     """Declare the saved bits, in the saved order, before loading the BDD."""
-    from redax.bdd import split_bit
-
     for b in order:
         var, k = split_bit(b)
         mgr.ensure_bits(var, k + 1)
@@ -265,47 +268,54 @@ def _jsonable(obj: Any) -> Any:
 
 
 # ------------------------------------------------------------------------------------ controllers
-def save_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> None:
+def save_controller(path: str | os.PathLike, controller: MemorylessController, **extra: Any
+                    ) -> None:
     """Save a `MemorylessController`: its allowed pairs, its basins, spaces and precisions, plus
     `extra` metadata (how the abstraction was made, the game, the environment it is for)."""
-    roots, payload = _controller_parts(controller)
+    roots, payload = controller_parts(controller)
     payload["extra"] = _jsonable(extra)
     variables = {**controller.states, **controller.controls}
     write_bundle(path, controller.mgr, Bundle("controller", roots, variables, payload))
 
 
-def _controller_parts(controller: Any) -> tuple[dict[str, Node], dict[str, Any]]:
-    """The BDD roots and the payload of a `MemorylessController`."""
-    roots = {"allowed": controller.allowed}
-    roots.update({f"level_{k}": z for k, z in enumerate(controller.levels)})
+def controller_parts(controller: MemorylessController, prefix: str = ""
+                     ) -> tuple[dict[str, Node], dict[str, Any]]:
+    """The BDD roots (`allowed`, `level_k`, each named after `prefix`) and the JSON payload of
+    a `MemorylessController`; `controller_from` reads them back. Every file that holds a
+    controller (controllers, automaton controllers, game checkpoints) writes it this way."""
+    roots = {f"{prefix}allowed": controller.allowed}
+    roots.update({f"{prefix}level_{k}": z for k, z in enumerate(controller.levels)})
     payload = {
         "states": list(controller.states),
         "controls": list(controller.controls),
         "prec": controller.prec,
         "levels": len(controller.levels),
-        "game": controller.kind,
+        "kind": controller.kind,
         "sound": bool(controller.sound),
     }
     return roots, payload
 
 
-def _controller_from(mgr: Manager, b: Bundle) -> Any:
-    """The `MemorylessController` of a bundle written from `_controller_parts`."""
-    from redax.controller import MemorylessController
+def controller_from(mgr: Manager, bundle: Bundle, payload: Mapping[str, Any], prefix: str = ""
+                    ) -> MemorylessController:
+    """The `MemorylessController` that `controller_parts` wrote into `bundle` (roots named
+    after `prefix`, `payload` its part of the bundle's payload). Files written before the game
+    kind was keyed `"kind"` keep it under `"game"`; a missing field raises `KeyError`."""
+    p = payload
+    states = {n: bundle.variables[n] for n in p["states"]}
+    controls = {n: bundle.variables[n] for n in p["controls"]}
+    levels = [bundle.roots[f"{prefix}level_{k}"] for k in range(int(p["levels"]))]
+    kind = p["kind"] if "kind" in p or "game" not in p else p["game"]
+    return MemorylessController(mgr, states, controls, p["prec"], bundle.roots[f"{prefix}allowed"],
+                                levels, kind, p["sound"])
 
-    p = b.payload
-    states = {n: b.variables[n] for n in p["states"]}
-    controls = {n: b.variables[n] for n in p["controls"]}
-    levels = [b.roots[f"level_{k}"] for k in range(int(p["levels"]))]
-    return MemorylessController(mgr, states, controls, p["prec"], b.roots["allowed"], levels,
-                                p["game"], p["sound"])
 
-
-def load_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
+def load_controller(path: str | os.PathLike, mgr: Manager | None = None
+                    ) -> MemorylessController:
     """Load a controller saved by `save_controller`; its `extra` metadata is in `.meta`."""
     mgr, b = read_bundle(path, mgr, kind="controller")
     try:
-        ctrl = _controller_from(mgr, b)
+        ctrl = controller_from(mgr, b, b.payload)
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
     ctrl.meta = b.payload.get("extra", {})
@@ -313,11 +323,12 @@ def load_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
 
 
 # ------------------------------------------------------------------------------------ with memory
-def save_automaton_controller(path: str | os.PathLike, controller: Any, **extra: Any) -> None:
+def save_automaton_controller(path: str | os.PathLike, controller: AutomatonController,
+                              **extra: Any) -> None:
     """Save an `AutomatonController`: its product controller (as `save_controller`), the
     automaton, the automaton variable and the labels (BDD roots), plus `extra` metadata."""
     product = controller.product
-    roots, payload = _controller_parts(product)
+    roots, payload = controller_parts(product)
     roots.update({f"label_{n}": s.pred for n, s in controller.labels.items()})
     payload.update(automaton=controller.automaton.to_dict(), var=controller.var,
                    labels={n: {"inputs": list(s.inputs), "prec": s.prec}
@@ -326,10 +337,10 @@ def save_automaton_controller(path: str | os.PathLike, controller: Any, **extra:
     write_bundle(path, product.mgr, Bundle("automaton-controller", roots, variables, payload))
 
 
-def load_automaton_controller(path: str | os.PathLike, mgr: Manager | None = None) -> Any:
+def load_automaton_controller(path: str | os.PathLike, mgr: Manager | None = None
+                              ) -> AutomatonController:
     """Load a controller saved by `save_automaton_controller` (its `extra` in `.meta`)."""
-    from redax.automaton import Automaton
-    from redax.memory import AutomatonController
+    from redax.memory import AutomatonController  # a real cycle: see the import at the top
 
     mgr, b = read_bundle(path, mgr, kind="automaton-controller")
     p = b.payload
@@ -337,7 +348,7 @@ def load_automaton_controller(path: str | os.PathLike, mgr: Manager | None = Non
         labels = {n: Interface(mgr, {x: b.variables[x] for x in d["inputs"]}, {},
                                b.roots[f"label_{n}"], bits=d["prec"])
                   for n, d in p["labels"].items()}
-        ctrl = AutomatonController(_controller_from(mgr, b), Automaton.from_dict(p["automaton"]),
+        ctrl = AutomatonController(controller_from(mgr, b, p), Automaton.from_dict(p["automaton"]),
                                    labels, p["var"])
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc

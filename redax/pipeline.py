@@ -15,8 +15,10 @@ from typing import Any
 
 from redax.abstraction import abstract
 from redax.bdd import Manager
+from redax.checkpoint import CheckpointLike, ResumeLike, SamplingCheckpoint, load_game_checkpoint
+from redax.coarsening import CoarseningPre, greedy_quantization
 from redax.errors import SynthesisError
-from redax.games import GameResult, ReachAvoidGame, ReachGame
+from redax.games import GameResult, IterationRecord, ReachAvoidGame, ReachGame
 from redax.interface import Interface
 from redax.ops import compose
 from redax.predecessors import ControlPre, DecompCPre, Predecessor
@@ -26,14 +28,12 @@ from redax.problem import Problem
 def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: Any, *,
                      executor: Any = "auto", seed: int = 0, check: bool = True,
                      progress: bool = False, chunk_size: int = 4096,
-                     checkpoint: Any = None) -> dict[str, Interface]:
+                     checkpoint: CheckpointLike | None = None) -> dict[str, Interface]:
     """Sample `system` into one interface per component spec of `problem`; `checkpoint` (a
     path or `redax.checkpoint.Checkpoint`) keeps the finished sampling tasks of all of them in
     one file, and a rerun samples only what it lacks."""
     store = None
     if checkpoint is not None:
-        from redax.checkpoint import SamplingCheckpoint
-
         store = SamplingCheckpoint(checkpoint)
     out = {}
     for k, (name, spec) in enumerate(problem.specs.items()):
@@ -56,8 +56,6 @@ def predecessor(problem: Problem, components: Mapping[str, Interface],
     if mode == "decomposed":
         return DecompCPre(comps, pairs, control)
     if mode == "coarsening":
-        from redax.coarsening import CoarseningPre, greedy_quantization
-
         if not isinstance(budget, NodeBudget):
             budget = NodeBudget(budget or 100_000, problem.mgr)
         return CoarseningPre(DecompCPre(comps, pairs, control), greedy_quantization(),
@@ -96,8 +94,9 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
                mode: str = "decomposed", steps: int | None = None, max_nodes: int | None = None,
                budgets: Sequence[int] | None = None, progress: bool = False,
                time_budget: float | None = None,
-               callback: Callable[[Any], None] | None = None, checkpoint: Any = None,
-               resume: Any = None, memory_fraction: float | None = None) -> GameResult:
+               callback: Callable[[IterationRecord], None] | None = None,
+               checkpoint: CheckpointLike | None = None, resume: ResumeLike | None = None,
+               memory_fraction: float | None = None) -> GameResult:
     """Run the reach (or, with avoid boxes, reach-avoid) game of `problem`.
 
     With `mode="coarsening"`, `budgets[k]` is the node budget of iteration k + 1 (the last one
@@ -107,8 +106,6 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
     """
     done = 0
     if resume is not None:
-        from redax.checkpoint import load_game_checkpoint
-
         resume = load_game_checkpoint(resume, problem.mgr)
         done = len(resume.trace)
     budget = NodeBudget(budgets[min(done, len(budgets) - 1)] if budgets else
@@ -120,7 +117,7 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
     if budgets and mode == "coarsening":
         plan = list(budgets)
 
-        def hook(record: Any) -> None:
+        def hook(record: IterationRecord) -> None:
             pre.max_nodes = budget.value = plan[min(record.step, len(plan) - 1)]
             if callback is not None:
                 callback(record)

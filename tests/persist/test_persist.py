@@ -13,7 +13,15 @@ import pytest
 from controllers import ControllerPolicy
 from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
 from redax.examples import dubins_problem, dubins_sound
-from redax.persist import load_controller, load_interface, save_controller, save_interface
+from redax.persist import (
+    Bundle,
+    load_controller,
+    load_interface,
+    read_bundle,
+    save_controller,
+    save_interface,
+    write_bundle,
+)
 from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
 
@@ -89,6 +97,30 @@ def test_controller_round_trip_gives_the_same_decisions(tmp_path, dubins_control
                           on_outside="fallback", fallback_action=np.zeros(2))
     assert np.array_equal(p1(obs), p2(obs))
     assert p1.is_winning(obs).sum() > 20  # 5 bits: about 7% of the domain is winning
+
+
+def _rewrite_payload(path, change) -> None:
+    """Rewrite a saved file's payload as an older (or broken) writer would have, checksum too."""
+    mgr, b = read_bundle(path)
+    payload = dict(b.payload)
+    change(payload)
+    write_bundle(path, mgr, Bundle(b.kind, b.roots, b.variables, payload))
+
+
+def test_controller_files_written_with_the_game_key_still_load(tmp_path, dubins_controller):
+    # Before controllers and checkpoints shared one writer, controller files keyed the game
+    # kind "game" (checkpoints "kind"); both are read, a file with neither is refused.
+    _, ctrl = dubins_controller
+    path = tmp_path / "old.redax"
+    save_controller(path, ctrl)
+    assert read_bundle(path)[1].payload["kind"] == ctrl.kind
+    _rewrite_payload(path, lambda p: p.update(game=p.pop("kind")))
+    loaded = load_controller(path)
+    assert loaded.kind == ctrl.kind == "reach"
+    assert np.array_equal(loaded.allowed_table(), ctrl.allowed_table())
+    _rewrite_payload(path, lambda p: p.pop("game"))
+    with pytest.raises(PersistError, match="lacks the controller field 'kind'"):
+        load_controller(path)
 
 
 def test_truncated_file_is_rejected(tmp_path):
