@@ -6,7 +6,8 @@ their prefixes are the Gray codes of the enclosing coarser cells:
 `g_n(i) >> (n - k) = g_k(i >> (n - k))`.
 
 `interval_bdd` builds the set `{code(i) : lo <= i <= hi}` directly from the comparator recursion on
-the most significant bit, so it costs O(n) BDD operations for n bits, whatever the number of cells.
+the most significant bit, so it costs O(n) BDD operations for n bits, whatever the number of cells;
+`IntervalBDDs` memoizes that recursion across many intervals over the same bits.
 """
 
 from __future__ import annotations
@@ -56,29 +57,49 @@ def interval_bdd(mgr: Manager, bits: Sequence[str], lo: int, hi: int, use_gray: 
     With `use_gray` the code of index i is `gray(i)`, otherwise i itself. Indices are clamped to
     [0, 2^n - 1]; an empty range gives false.
     """
-    n = len(bits)
-    top = (1 << n) - 1
-    lo, hi = max(int(lo), 0), min(int(hi), top)
-    return _interval(mgr, tuple(bits), lo, hi, use_gray)
+    return IntervalBDDs(mgr, bits, use_gray)(lo, hi)
 
 
-def _interval(mgr: Manager, bits: tuple[str, ...], lo: int, hi: int, use_gray: bool) -> Node:
-    n = len(bits)
-    if lo > hi:
-        return mgr.false
-    if lo == 0 and hi == (1 << n) - 1:
-        return mgr.true
-    half = 1 << (n - 1)
-    rest = bits[1:]
-    low = _interval(mgr, rest, lo, min(hi, half - 1), use_gray) if lo < half else mgr.false
-    if hi >= half:
-        a, c = max(lo, half) - half, hi - half
-        if use_gray:  # the upper half of a reflected Gray code runs backwards
-            a, c = half - 1 - c, half - 1 - a
-        high = _interval(mgr, rest, a, c, use_gray)
-    else:
-        high = mgr.false
-    return mgr.ite(mgr.var(bits[0]), high, low)
+class IntervalBDDs:
+    """`interval_bdd` over fixed bits, memoized: the BDDs of many intervals share the BDDs of
+    their sub-intervals on the lower bits, and each is built once.
+
+    The comparator recursion on the most significant bit b of n bits, `half = 2^(n-1)`:
+    `[lo, hi] = ite(b, [max(lo, half) - half, hi - half], [lo, min(hi, half - 1)])`, where the
+    upper half of a reflected Gray code runs backwards (`[a, c] -> [half-1-c, half-1-a]`).
+    """
+
+    def __init__(self, mgr: Manager, bits: Sequence[str], use_gray: bool = False) -> None:
+        self.mgr, self.bits, self.gray = mgr, tuple(bits), bool(use_gray)
+        self.memo: dict[tuple[int, int, int], Node] = {}
+
+    def __call__(self, lo: int, hi: int) -> Node:
+        """The codes of the indices `lo..hi`, clamped to [0, 2^n - 1]."""
+        top = (1 << len(self.bits)) - 1
+        return self._interval(0, max(int(lo), 0), min(int(hi), top))
+
+    def _interval(self, k: int, lo: int, hi: int) -> Node:
+        """Codes of the indices lo..hi over bits[k:] (0 <= lo, hi < 2^(n-k))."""
+        mgr = self.mgr
+        n = len(self.bits) - k
+        if lo > hi:
+            return mgr.false
+        if lo == 0 and hi == (1 << n) - 1:
+            return mgr.true
+        key = (k, lo, hi)
+        node = self.memo.get(key)
+        if node is None:
+            half = 1 << (n - 1)
+            low = self._interval(k + 1, lo, min(hi, half - 1)) if lo < half else mgr.false
+            if hi >= half:
+                a, c = max(lo, half) - half, hi - half
+                if self.gray:
+                    a, c = half - 1 - c, half - 1 - a
+                high = self._interval(k + 1, a, c)
+            else:
+                high = mgr.false
+            node = self.memo[key] = mgr.ite(mgr.var(self.bits[k]), high, low)
+        return node
 
 
 def code_bdd(mgr: Manager, bits: Sequence[str], code: int) -> Node:

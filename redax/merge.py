@@ -25,7 +25,6 @@ import numpy as np
 
 from redax.bdd import Manager, Node
 from redax.samplers import Axis
-from redax.spaces import Space
 
 MAX_TABLE_BITS = 24
 _BIG = np.int64(1) << 40
@@ -48,56 +47,22 @@ def balanced(items: list[Node], op: Callable[[Node, Node], Node], unit: Node) ->
 
 
 class RangeBDDs:
-    """Memoized BDDs of index ranges `lo..hi` (cyclic on periodic covers) of one variable.
-
-    Spaces with the plain interval encoding share sub-ranges between ranges (the comparator
-    recursion on the most significant bit, as `redax.bitvec.interval_bdd`, memoized); others
-    use their own `_ranges_bdd`.
-    """
+    """Memoized BDDs of index ranges `lo..hi` (cyclic on periodic covers) of one variable,
+    sharing their sub-interval BDDs (`Space.intervals`)."""
 
     def __init__(self, mgr: Manager, axis: Axis) -> None:
         self.mgr, self.axis = mgr, axis
         self.bits = mgr.bits(axis.name, axis.bits)
         self.memo: dict[tuple[int, int], Node] = {}
-        self.sub: dict[tuple[int, int, int], Node] = {}
-        self.plain = type(axis.space)._ranges_bdd is Space._ranges_bdd
-        self.gray = bool(axis.periodic)
+        self.intervals = axis.space.intervals(mgr, self.bits)
 
     def __call__(self, lo: int, hi: int) -> Node:
         key = (lo, hi)
         node = self.memo.get(key)
         if node is None:
             pieces = _split(lo, hi, self.axis.ncells)
-            if self.plain:
-                node = self.mgr.false
-                for a, b in pieces:
-                    node = node | self._interval(0, a, b)
-            else:
-                node = self.axis.space._ranges_bdd(self.mgr, self.bits, pieces)
+            node = self.axis.space.ranges_bdd(self.mgr, self.bits, pieces, self.intervals)
             self.memo[key] = node
-        return node
-
-    def _interval(self, k: int, lo: int, hi: int) -> Node:
-        """Codes of the indices lo..hi over bits[k:] (0 <= lo, hi < 2^(n-k))."""
-        n = len(self.bits) - k
-        if lo > hi:
-            return self.mgr.false
-        if lo == 0 and hi == (1 << n) - 1:
-            return self.mgr.true
-        key = (k, lo, hi)
-        node = self.sub.get(key)
-        if node is None:
-            half = 1 << (n - 1)
-            low = self._interval(k + 1, lo, min(hi, half - 1)) if lo < half else self.mgr.false
-            if hi >= half:
-                a, c = max(lo, half) - half, hi - half
-                if self.gray:  # the upper half of a reflected Gray code runs backwards
-                    a, c = half - 1 - c, half - 1 - a
-                high = self._interval(k + 1, a, c)
-            else:
-                high = self.mgr.false
-            node = self.mgr.ite(self.mgr.var(self.bits[k]), high, low)
-            self.sub[key] = node
         return node
 
 
@@ -228,7 +193,7 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[n
     gather = []
     for a in ins:
         codes = np.arange(1 << a.bits, dtype=np.int64)
-        idx = np.asarray(a.space._index_of_code(codes, a.bits), dtype=np.int64)
+        idx = np.asarray(a.space.index_of_code(codes, a.bits), dtype=np.int64)
         gather.append(np.where((idx >= 0) & (idx < a.ncells), idx, a.ncells))
     t = t[np.ix_(*gather)] if ins else t
     bits = [b for a in ins for b in mgr.bits(a.name, a.bits)]

@@ -28,7 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from redax.bdd import Manager, Node
-from redax.bitvec import from_bits, gray, interval_bdd, to_bits, ungray
+from redax.bitvec import IntervalBDDs, code_bdd, from_bits, gray, to_bits, ungray
 from redax.errors import OutOfDomainError, PrecisionError, SpaceError
 
 Box = tuple[float, float]
@@ -84,6 +84,12 @@ class Space(ABC):
         n = self.resolve_bits(nbits)
         return self._code_of_index(np.asarray(idx, dtype=np.int64), n)
 
+    def index_of_code(self, code: np.ndarray | int, nbits: int | None = None) -> np.ndarray:
+        """The element index of each code (inverse of `code_of_index`; an unused code of a
+        fixed space gives an index outside 0..ncells-1)."""
+        n = self.resolve_bits(nbits)
+        return self._index_of_code(np.asarray(code, dtype=np.int64), n)
+
     def codes(self, values: np.ndarray | float, nbits: int | None = None, name: str = "value"
               ) -> np.ndarray:
         """The code (bit-vector as an integer) of each value."""
@@ -120,10 +126,22 @@ class Space(ABC):
         """The element indices whose cells lie inside a box (`inner`), whose closed boxes meet
         it (`closed`), or that hold one of its points (neither: half-open cells)."""
 
-    def _ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]]) -> Node:
+    def intervals(self, mgr: Manager, bits: list[str]) -> IntervalBDDs:
+        """The memo of code intervals over `bits` in this space's code (`ranges_bdd` uses it)."""
+        return IntervalBDDs(mgr, bits, use_gray=self.periodic)
+
+    def _code_ranges(self, ranges: list[tuple[int, int]], nbits: int) -> list[tuple[int, int]]:
+        """Index ranges as ranges of the positions that `intervals` encodes."""
+        return ranges
+
+    def ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]],
+                   intervals: IntervalBDDs | None = None) -> Node:
+        """BDD over `bits` of the elements with indices in the `ranges` (inclusive); pass the
+        same `intervals(mgr, bits)` to many calls to share their sub-interval BDDs."""
+        memo = self.intervals(mgr, bits) if intervals is None else intervals
         out = mgr.false
-        for lo, hi in ranges:
-            out |= interval_bdd(mgr, bits, lo, hi, use_gray=self.periodic)
+        for lo, hi in self._code_ranges(ranges, len(bits)):
+            out |= memo(lo, hi)
         return out
 
     def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
@@ -141,7 +159,7 @@ class Space(ABC):
         """
         n = self.resolve_bits(nbits)
         ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name, closed)
-        return self._ranges_bdd(mgr, mgr.bits(name, n), ranges)
+        return self.ranges_bdd(mgr, mgr.bits(name, n), ranges)
 
     def space_bdd(self, mgr: Manager, name: str, nbits: int | None = None) -> Node:
         """BDD of every valid code of `name` at a precision (unused codes excluded)."""
@@ -149,14 +167,12 @@ class Space(ABC):
         m = self.ncells(n)
         if m == 1 << n:
             return mgr.true
-        return self._ranges_bdd(mgr, mgr.bits(name, n), [(0, m - 1)])
+        return self.ranges_bdd(mgr, mgr.bits(name, n), [(0, m - 1)])
 
     def point_bdd(self, mgr: Manager, name: str, value: float, nbits: int | None = None) -> Node:
         """BDD of the one cell containing `value`."""
         n = self.resolve_bits(nbits)
-        code = int(self.codes(value, n, name).reshape(-1)[0])
-        bits = mgr.bits(name, n)
-        return mgr.cube({b: bool((code >> (n - 1 - k)) & 1) for k, b in enumerate(bits)})
+        return code_bdd(mgr, mgr.bits(name, n), int(self.codes(value, n, name).reshape(-1)[0]))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -371,20 +387,18 @@ class FixedCover(_Interval):
         inner_gap = (j >= half) & (j < half + shift)
         return np.where(j < half, j, np.where(inner_gap, self.bins + j, j - shift))
 
-    def _ranges_bdd(self, mgr, bits, ranges):
+    def _code_ranges(self, ranges, nbits):
+        """Periodic: cells from bins/2 on sit `_shift` positions further in the Gray cycle."""
         if not self.periodic:
-            return super()._ranges_bdd(mgr, bits, ranges)
-        half, shift = self.bins // 2, self._shift(len(bits))
+            return ranges
+        half, shift = self.bins // 2, self._shift(nbits)
         pieces: list[tuple[int, int]] = []
         for lo, hi in ranges:
             if lo < half:
                 pieces.append((lo, min(hi, half - 1)))
             if hi >= half:
                 pieces.append((max(lo, half) + shift, hi + shift))
-        out = mgr.false
-        for lo, hi in pieces:
-            out |= interval_bdd(mgr, bits, lo, hi, use_gray=True)
-        return out
+        return pieces
 
     def bv2box(self, bv):
         if len(bv) != self.num_bits:

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax import Manager
-from redax.bitvec import code_bdd, from_bits, gray, interval_bdd, to_bits, ungray
+from redax.bitvec import IntervalBDDs, code_bdd, from_bits, gray, interval_bdd, to_bits, ungray
 
 
 def _codes_of(mgr: Manager, node, bits: list[str]) -> set[int]:
@@ -61,6 +61,21 @@ def test_interval_bdd_is_exactly_the_range_for_every_lo_hi(n: int, use_gray: boo
             idx = range(max(lo, 0), min(hi, (1 << n) - 1) + 1)
             want = {gray(i) if use_gray else i for i in idx}
             assert _codes_of(mgr, node, bits) == want, (lo, hi)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 12), st.booleans(),
+       st.lists(st.tuples(st.integers(-3, 4100), st.integers(-3, 4100)), min_size=1, max_size=25))
+def test_one_interval_memo_serves_many_intervals_exactly(n, use_gray, pairs) -> None:
+    # The memo shares sub-interval BDDs between calls; each answer is still its own interval.
+    mgr = Manager()
+    mgr.register("x", object())
+    bits = mgr.bits("x", n)
+    memo = IntervalBDDs(mgr, bits, use_gray)
+    for lo, hi in pairs:
+        idx = range(max(lo, 0), min(hi, (1 << n) - 1) + 1)
+        want = {gray(i) if use_gray else i for i in idx}
+        assert _codes_of(mgr, memo(lo, hi), bits) == want, (lo, hi)
 
 
 def test_interval_bdd_of_many_bits_has_linear_size() -> None:
