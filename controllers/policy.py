@@ -30,8 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError
-from redax.spaces import DynamicCover, FixedCover
+from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError, Space
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
 ActionMap = Callable[[Mapping[str, Any]], Any] | None
@@ -359,29 +358,14 @@ class ControllerPolicy:
 
 
 class _Axis:
-    """The quantizer of one state variable, vectorized and scalar: `Space.index` itself (one
-    formula for the cells and their boxes), with points outside the space flagged."""
+    """The quantizer of one state variable at the controller's precision: `Space.quantize`,
+    the formula of the abstraction's cells, with points outside the space flagged."""
 
-    def __init__(self, space: Any, bits: int) -> None:
+    def __init__(self, space: Space, bits: int) -> None:
         self.space, self.bits = space, bits
-        self.interval = isinstance(space, DynamicCover | FixedCover)
-        if self.interval:
-            self.lb, self.ub = float(space.lb), float(space.ub)
-            self.periodic = bool(space.periodic)
 
     def index(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        ok = np.isfinite(v)
-        if not self.interval:
-            idx = np.zeros(len(v), dtype=np.int64)
-            for r in np.flatnonzero(ok):
-                try:
-                    idx[r] = int(self.space.index(v[r], self.bits))
-                except OutOfDomainError:
-                    ok[r] = False
-            return idx, ok
-        if not self.periodic:
-            ok &= (v >= self.lb) & (v <= self.ub)
-        return self.space.index(np.where(ok, v, self.lb), self.bits), ok
+        return self.space.quantize(v, self.bits)
 
     def index_scalar(self, v: float) -> int:
         idx, ok = self.index(np.array([v], dtype=float))

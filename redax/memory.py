@@ -19,7 +19,7 @@ import numpy as np
 from redax.automaton import Automaton
 from redax.controller import MemorylessController
 from redax.dense import grid_table
-from redax.errors import ControllerError, RedaxError
+from redax.errors import ControllerError
 from redax.interface import Interface
 from redax.product import initial_node
 
@@ -77,7 +77,7 @@ class AutomatonController:
             xs, table = self._tables[lab]
             idx = []
             for x in xs:
-                i, ok = _indices(self.states[x], pts[:, names.index(x)], self.prec[x])
+                i, ok = self.states[x].quantize(pts[:, names.index(x)], self.prec[x])
                 idx.append(i)
                 inside &= ok
             codes |= table[tuple(idx)].astype(np.int64) << k
@@ -115,17 +115,3 @@ class AutomatonController:
     def __repr__(self) -> str:
         return (f"AutomatonController({self.automaton!r}, states={list(self.states)}, "
                 f"kind={self.kind!r}, sound={self.sound})")
-
-
-def _indices(space: Any, values: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray]:
-    """Cell indices of values, and the mask of those inside the space (index 0 outside)."""
-    try:
-        return np.asarray(space.index(values, bits)), np.ones(len(values), dtype=bool)
-    except RedaxError:
-        out, ok = np.zeros(len(values), dtype=np.int64), np.ones(len(values), dtype=bool)
-        for r, v in enumerate(values):
-            try:
-                out[r] = int(space.index(v, bits))
-            except RedaxError:
-                ok[r] = False
-        return out, ok

@@ -73,6 +73,22 @@ class Space(ABC):
               ) -> np.ndarray:
         """Element index of each value; `OutOfDomainError` naming `name` outside the space."""
 
+    @abstractmethod
+    def contains(self, values: np.ndarray | float) -> np.ndarray:
+        """Whether each value lies in the space (where `index` does not raise)."""
+
+    def quantize(self, values: np.ndarray | float, nbits: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """`(index(v), contains(v))` of each value, without raising: index 0 outside the space.
+
+        The one quantizer of points: the abstraction's sets (`box2bdd`, `cell_bounds`) and the
+        policies that refine a controller (`controllers.ControllerPolicy`) use this formula."""
+        n = self.resolve_bits(nbits)
+        v = np.asarray(values, dtype=float)
+        inside = self.contains(v)
+        anchor = self.cell_bounds(np.int64(0), n)[0]  # a value of the first cell
+        return np.where(inside, self.index(np.where(inside, v, anchor), n), 0), inside
+
     def _code_of_index(self, idx: np.ndarray, nbits: int) -> np.ndarray:
         return idx
 
@@ -233,11 +249,16 @@ class _Interval(Space):
         w = np.where(w >= self.ub, np.nextafter(self.ub, self.lb), w)
         return np.where(inside, v, w)
 
+    def contains(self, values):
+        """Finite values, inside [lb, ub] unless the cover is periodic (which wraps them)."""
+        v = np.asarray(values, dtype=float)
+        return np.isfinite(v) & (self.periodic | ((v >= self.lb) & (v <= self.ub)))
+
     def _check_values(self, v: np.ndarray, name: str) -> None:
         if not np.all(np.isfinite(v)):
             raise OutOfDomainError(f"{name} = {v[~np.isfinite(v)][:3].tolist()} is not finite")
         if not self.periodic:
-            bad = (v < self.lb) | (v > self.ub)
+            bad = ~self.contains(v)
             if np.any(bad):
                 raise OutOfDomainError(
                     f"{name} = {v[bad][:3].tolist()} lies outside [{self.lb}, {self.ub}]"
@@ -451,11 +472,16 @@ class EmbeddedGrid(Space):
     def _tol(self) -> float:
         return 1e-9 * max(abs(self.lb), abs(self.ub), self.step, 1.0)
 
+    def contains(self, values):
+        """Finite values within a tolerance of [lb, ub] (they round to the nearest point)."""
+        v = np.asarray(values, dtype=float)
+        tol = self._tol()
+        return np.isfinite(v) & (v >= self.lb - tol) & (v <= self.ub + tol)
+
     def index(self, values, nbits=None, name="value"):
         self.resolve_bits(nbits)
         v = np.asarray(values, dtype=float)
-        tol = self._tol()
-        bad = ~np.isfinite(v) | (v < self.lb - tol) | (v > self.ub + tol)
+        bad = ~self.contains(v)
         if np.any(bad):
             raise OutOfDomainError(
                 f"{name} = {v[bad][:3].tolist()} lies outside the grid [{self.lb}, {self.ub}]"
@@ -510,10 +536,15 @@ class DiscreteSet(Space):
     def points(self) -> np.ndarray:
         return np.arange(self.n, dtype=float)
 
+    def contains(self, values):
+        """The integers 0..n-1 (as floats or ints)."""
+        v = np.asarray(values, dtype=float)
+        return np.isfinite(v) & (v == np.round(v)) & (v >= 0) & (v <= self.n - 1)
+
     def index(self, values, nbits=None, name="value"):
         self.resolve_bits(nbits)
         v = np.asarray(values, dtype=float)
-        bad = ~np.isfinite(v) | (v != np.round(v)) | (v < 0) | (v > self.n - 1)
+        bad = ~self.contains(v)
         if np.any(bad):
             raise OutOfDomainError(
                 f"{name} = {v[bad][:3].tolist()} is not an integer in 0..{self.n - 1}"

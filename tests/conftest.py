@@ -1,7 +1,8 @@
 """Shared pytest fixtures and the hypothesis profile of the test suite.
 
 Hypothesis strategies for random spaces, signatures and interfaces live in `tests/strategies.py`
-(`from strategies import interfaces, signatures, ...`).
+(`from tests.strategies import interfaces, signatures, ...`). Every test folder is a package
+of `tests`, and helpers are imported by their full name (`from tests.synthesis.drift import ...`).
 """
 
 from __future__ import annotations

@@ -215,3 +215,53 @@ def abstractions(of: Signature | Interface) -> st.SearchStrategy[AbstractionSpec
     bits = of.bits if isinstance(of, Signature) else of.prec
     nin = sum(bits[n] for n in of.inputs)
     return st.builds(AbstractionSpec, tables(nin), tables(sum(bits.values())))
+
+
+# ------------------------------------------------------------------ covers and their faces
+finite = st.floats(-1e9, 1e9, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def intervals(draw) -> tuple[float, float]:
+    a, b = draw(finite), draw(finite)
+    if a == b:
+        b = np.nextafter(a, np.inf) if draw(st.booleans()) else a + 1.0
+    return min(a, b), max(a, b)
+
+
+@st.composite
+def covers(draw, max_bits: int = 62) -> tuple[Space, int]:
+    """A dynamic cover at 0..`max_bits` bits or a fixed cover of 1..5000 bins, periodic or
+    not."""
+    lb, ub = draw(intervals())
+    periodic = draw(st.booleans())
+    if draw(st.booleans()):
+        return DynamicCover(lb, ub, periodic=periodic), draw(st.integers(0, max_bits))
+    bins = draw(st.integers(1, 5000))
+    space = FixedCover(lb, ub, bins + (bins % 2 if periodic else 0), periodic=periodic)
+    return space, space.num_bits
+
+
+def face_indices(m: int, rng: np.random.Generator) -> np.ndarray:
+    if m <= 256:
+        return np.arange(m + 1)
+    return np.unique(np.concatenate([[0, 1, 2, m - 2, m - 1, m], rng.integers(0, m + 1, 200)]))
+
+
+def faces(space: Space, nbits: int, idx: np.ndarray) -> np.ndarray:
+    """Face i: the lower end of cell i, and the upper end of the last cell for i = m."""
+    m = space.ncells(nbits)
+    lower = np.asarray(space.cell_bounds(np.minimum(idx, m - 1), nbits)[0], dtype=float)
+    upper = np.asarray(space.cell_bounds(m - 1, nbits)[1], dtype=float)
+    return np.where(idx == m, upper, lower)
+
+
+def probes(space: Space, nbits: int, seed: int) -> np.ndarray:
+    """Faces, their float neighbours and random floats, within the space's domain."""
+    rng = np.random.default_rng(seed)
+    f = faces(space, nbits, face_indices(space.ncells(nbits), rng))
+    pts = np.concatenate([f, np.nextafter(f, -np.inf), np.nextafter(f, np.inf),
+                          space.lb + rng.random(200) * (space.ub - space.lb),
+                          [space.lb, space.ub]])
+    keep = (pts >= space.lb) & ((pts < space.ub) if space.periodic else (pts <= space.ub))
+    return pts[keep]

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 import envs
 from controllers import ControllerPolicy, sample_winning
-from redax import ControllerError, OutOfDomainError
+from redax import ControllerError, EmbeddedGrid, Manager, MemorylessController, OutOfDomainError
+from tests.strategies import covers, probes
 
 PHYS = {"physical_actions": True}
 
@@ -46,6 +47,43 @@ def test_quantization_on_cell_borders_and_the_wrap(dubins_policy):
     # theta = pi is theta = -pi: the first cell; just below -pi wraps into the last one
     assert c.cell([0.0, 0.0, np.pi])[2] == c.cell([0.0, 0.0, -np.pi])[2] == 0
     assert dubins_policy.cell_tuple(int(flat[2]))[2] == 127
+
+
+def _everywhere_controller(space, bits: int) -> MemorylessController:
+    """A controller over one state `x` on `space` that wins everywhere with one input."""
+    mgr = Manager()
+    u = EmbeddedGrid(1, 0.0, 0.0)
+    mgr.register("x", space)
+    mgr.register("u", u)
+    mgr.ensure_bits("x", bits)
+    valid = space.space_bdd(mgr, "x", bits)
+    return MemorylessController(mgr, {"x": space}, {"u": u}, {"x": bits, "u": 0}, valid, [valid])
+
+
+@settings(max_examples=80, deadline=None)
+@given(covers(max_bits=16), st.integers(0, 2**32 - 1), st.booleans())
+def test_policy_and_abstraction_quantize_every_face_and_its_neighbours_alike(cover, seed, dense
+                                                                             ) -> None:
+    # Soundness needs the policy to put a point in the cell the abstraction put it in: on
+    # every face, on its np.nextafter neighbours, outside the domain and beyond a period.
+    space, bits = cover
+    policy = ControllerPolicy(_everywhere_controller(space, bits),
+                              max_cells=(1 << bits) if dense else 0)
+    pts = probes(space, bits, seed)
+    if space.periodic:
+        pts = np.concatenate([pts, pts + space.period, pts - 3 * space.period])
+    else:
+        pts = np.concatenate([pts, np.nextafter([space.lb, space.ub], [-np.inf, np.inf])])
+    pts = np.concatenate([pts, [np.nan, np.inf]])
+    flat, inside = policy.cells(pts[:, None])
+    assert np.array_equal(inside, space.contains(pts))
+    assert np.array_equal(flat[inside], space.index(pts[inside], bits))
+    assert [policy._cell_scalar(np.array([v])) for v in pts] == np.where(inside, flat, -1).tolist()
+    for v, i in zip(pts[inside][::7], flat[inside][::7], strict=True):
+        # the abstraction's own rule: the half-open cells that hold the point box [v, v]
+        w = float(space._wrap(np.float64(v))) if space.periodic else float(v)
+        held = space.index_ranges((w, w), bits, inner=False, clip=False, name="x")
+        assert any(lo <= i <= hi for lo, hi in held), (v, i, held)
 
 
 def test_decisions_are_allowed_inputs_with_the_right_level(dubins, dubins_policy):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import small_spaces
 
 from redax import (
     ControlPre,
@@ -19,6 +18,7 @@ from redax import (
 )
 from redax.bdd import bit_name, split_bit
 from redax.ops import ihide, nonblock, ohide
+from tests.strategies import small_spaces
 
 X = DynamicCover(0.0, 8.0)
 TH = DynamicCover(-np.pi, np.pi, periodic=True)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
-from strategies import Signature, abstractions, interfaces, signatures, small_spaces
 
 from redax import Interface, Manager
 from redax.ops import (
@@ -23,6 +22,7 @@ from redax.ops import (
     series,
     shared_refinable,
 )
+from tests.strategies import Signature, abstractions, interfaces, signatures, small_spaces
 
 EXAMPLES = settings(max_examples=100, deadline=None)
 

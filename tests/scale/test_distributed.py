@@ -18,8 +18,7 @@ from redax.examples import dubins_box, dubins_specs
 from redax.overapprox import Empirical, SoundBox
 from redax.parallel import LocalPool, open_executor, run_tasks
 from redax.samplers import RandomBoxes
-
-from .helpers import Counting, KillsItsWorkerOnce
+from tests.scale.helpers import Counting, KillsItsWorkerOnce
 
 EMP = {"k": 4, "relative": 0.1}
 CHUNK = 1200  # boxes per task: 3000 samples, each simulated for 3 hidden ω values: 8 tasks

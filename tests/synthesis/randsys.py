@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import random
 
-from strategies import table_bdd
-
 from redax import DiscreteSet, DynamicCover, Interface, Manager
+from tests.strategies import table_bdd
 
 X = DynamicCover(0.0, 1.0)
 W = DynamicCover(-1.0, 1.0)

@@ -20,8 +20,7 @@ from redax import (
     greedy_quantization,
 )
 from redax.coarsening import CoarsenContext
-
-from .drift import CONTROL, STATES, P, drift
+from tests.synthesis.drift import CONTROL, STATES, P, drift
 
 NB = 6
 

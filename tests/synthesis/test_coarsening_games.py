@@ -20,8 +20,13 @@ from redax import (
     SafetyGame,
     greedy_quantization,
 )
-
-from .explicit import coarsen_cover, random_subset, random_system, solve_reach, solve_safety
+from tests.synthesis.explicit import (
+    coarsen_cover,
+    random_subset,
+    random_system,
+    solve_reach,
+    solve_safety,
+)
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 

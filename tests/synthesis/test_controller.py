@@ -23,8 +23,7 @@ from redax import (
     SafetyGame,
     refine_all,
 )
-
-from .explicit import random_subset, random_system
+from tests.synthesis.explicit import random_subset, random_system
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 

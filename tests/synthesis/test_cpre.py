@@ -22,8 +22,7 @@ from redax import (
     ohide,
     rename,
 )
-
-from .randsys import STATES, manager, random_sink, relation
+from tests.synthesis.randsys import STATES, manager, random_sink, relation
 
 F_SIG = (["x1", "x2", "u"], ["x1n", "x2n"])
 

@@ -18,8 +18,7 @@ from redax import (
     UnknownVariableError,
     compose,
 )
-
-from .randsys import STATES, STRUCTURES, manager, random_sink, relation
+from tests.synthesis.randsys import STATES, STRUCTURES, manager, random_sink, relation
 
 
 def _build(structure: str, seed: int, p_block: float):

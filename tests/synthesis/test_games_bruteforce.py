@@ -9,8 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax import ControlPre, ReachAvoidGame, ReachGame, SafetyGame
-
-from .explicit import random_subset, random_system, solve_reach, solve_safety
+from tests.synthesis.explicit import random_subset, random_system, solve_reach, solve_safety
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 

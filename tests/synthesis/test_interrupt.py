@@ -16,8 +16,7 @@ from redax import (
     compose,
 )
 from redax.bdd import is_memory_error
-
-from .drift import CONTROL, STATES, box, drift
+from tests.synthesis.drift import CONTROL, STATES, box, drift
 
 
 def _reach(nbits: int = 6):

@@ -16,8 +16,7 @@ from redax import ControlPre, DecompCPre, ReachAvoidGame, ReachGame, SafetyGame
 from redax.automaton import ACCEPTANCE, Automaton
 from redax.objectives import solve
 from redax.product import Product
-
-from .explicit import (
+from tests.synthesis.explicit import (
     product_system,
     random_subset,
     random_system,
@@ -26,7 +25,7 @@ from .explicit import (
     solve_reach,
     start_state,
 )
-from .test_games_bruteforce import _check_controller
+from tests.synthesis.test_games_bruteforce import _check_controller
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 LABELS = ("A", "B")

@@ -18,9 +18,8 @@ from redax import (
 )
 from redax.coarsening import CoarseningPre
 from redax.product import Product
-
-from .drift import CONTROL, STATES, box, drift
-from .test_interrupt import _stop_at
+from tests.synthesis.drift import CONTROL, STATES, box, drift
+from tests.synthesis.test_interrupt import _stop_at
 
 NBITS = 5
 
