@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import json
 
-from test_dubins_script import run
-
 from redax import load_automaton_controller
+from tests.scripts.test_dubins_script import run
 
 
 def test_patrol_laps_around_the_obstacle_without_touching_it(tmp_path) -> None:

@@ -7,7 +7,7 @@ import re
 import subprocess
 import sys
 
-from test_readme import ROOT, _readme
+from tests.scripts.test_readme import ROOT, _readme
 
 
 def test_objectives_example_runs_and_every_run_visits_a_then_b():

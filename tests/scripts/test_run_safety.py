@@ -11,9 +11,9 @@ import sys
 import time
 
 import pytest
-from test_dubins_script import ROOT, run
 
 from redax.persist import load_controller, save_controller
+from tests.scripts.test_dubins_script import ROOT, run
 
 RESULT_NAMES = {"summary.json", "controller.redax", "checkpoint.redax",
                 "checkpoint.redax.samples.npz", "winning_set.png", "trajectories.png",
