@@ -110,7 +110,7 @@ def sample_winning(controller: MemorylessController, n: int,
             u = hi if one else lo
         for i, (x, space) in enumerate(controller.states.items()):
             p = controller.prec[x]
-            idx = space.bv2index(tuple(bits[f"{x}_{k}"] for k in range(p)))
+            idx = space.index_of_bits(tuple(bits[f"{x}_{k}"] for k in range(p)))
             lo_b, hi_b = space.cell_bounds(np.array([idx]), p)
             points[r, i] = rng.uniform(float(lo_b[0]), float(hi_b[0]))
     return points

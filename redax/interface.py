@@ -133,7 +133,7 @@ class Interface:
     def box_pred(mgr: Manager, spaces: Mapping[str, Space], box: Mapping[str, Box],
                  bits: Mapping[str, int] | None = None, inner: bool = False,
                  clip: bool = False, closed: bool = False) -> Node:
-        """Conjunction over the variables of `box` of their interval BDDs, by `Space.box2bdd`'s
+        """Conjunction over the variables of `box` of their interval BDDs, by `Space.box_bdd`'s
         rule: the cells holding a point of the box (default), whose closed box meets it
         (`closed`), or that lie inside it (`inner`). Unnamed variables are free (any code)."""
         bits = bits or {}
@@ -146,7 +146,7 @@ class Interface:
             mgr.register(name, space)
             n = _precision(name, space, bits.get(name))
             mgr.ensure_bits(name, n)
-            pred &= space.box2bdd(mgr, name, interval, n, inner=inner, clip=clip, closed=closed)
+            pred &= space.box_bdd(mgr, name, interval, n, inner=inner, clip=clip, closed=closed)
         return pred
 
     @classmethod

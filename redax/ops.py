@@ -257,7 +257,7 @@ def _describe(f: Interface, region) -> str:
     for n, space in f.inputs.items():
         bv = tuple(pick.get(b, False) for b in f.bits_of([n]))
         try:
-            lo, hi = space.bv2box(bv)
+            lo, hi = space.box_of_bits(bv)
             parts.append(f"{n} in [{lo:.6g}, {hi:.6g}]")
         except Exception:  # noqa: BLE001 - a description must never fail
             parts.append(f"{n} bits {bv}")

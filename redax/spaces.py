@@ -13,8 +13,12 @@ Cell i of a cover by m cells is bounded by the faces `f(i) = min(lb + i ((ub - l
 in the closed box of its own cell exactly. `index(v)` is the last cell with `f(i) <= v`, i.e. cells
 are half-open `[f(i), f(i + 1))`, the last one closed on non-periodic spaces: a point lies in
 exactly one cell and `index` is monotone in the point. Boxes become sets of cells by one of three
-rules (`box2bdd`): the cells holding a point of the box, the cells whose closed box meets it
+rules (`box_bdd`): the cells holding a point of the box, the cells whose closed box meets it
 (avoided sets), or the cells inside it.
+
+Methods are named by what they map: `bits_of_point`, `index_of_bits`, `box_of_bits`, `box_bdd`,
+`code_of_index`, `index_of_code`. The abbreviations of earlier releases (`pt2bv`, `bv2index`,
+`bv2box`, `box2bdd`) remain as aliases.
 """
 
 from __future__ import annotations
@@ -81,7 +85,7 @@ class Space(ABC):
                  ) -> tuple[np.ndarray, np.ndarray]:
         """`(index(v), contains(v))` of each value, without raising: index 0 outside the space.
 
-        The one quantizer of points: the abstraction's sets (`box2bdd`, `cell_bounds`) and the
+        The one quantizer of points: the abstraction's sets (`box_bdd`, `cell_bounds`) and the
         policies that refine a controller (`controllers.ControllerPolicy`) use this formula."""
         n = self.resolve_bits(nbits)
         v = np.asarray(values, dtype=float)
@@ -112,13 +116,13 @@ class Space(ABC):
         n = self.resolve_bits(nbits)
         return self._code_of_index(self.index(values, n, name), n)
 
-    def pt2bv(self, value: float, nbits: int | None = None, name: str = "value"
+    def bits_of_point(self, value: float, nbits: int | None = None, name: str = "value"
               ) -> tuple[bool, ...]:
         """The bit-vector of the cell (or point) that contains `value`."""
         n = self.resolve_bits(nbits)
         return tuple(bool(b) for b in to_bits(self.codes(value, n, name), n).reshape(-1))
 
-    def bv2index(self, bv: tuple[bool, ...] | list[bool]) -> int:
+    def index_of_bits(self, bv: tuple[bool, ...] | list[bool]) -> int:
         """Index of the element named by a full-precision bit-vector."""
         n = len(bv)
         idx = int(self._index_of_code(np.int64(from_bits(bv) if n else 0), n))
@@ -127,7 +131,7 @@ class Space(ABC):
         return idx
 
     @abstractmethod
-    def bv2box(self, bv: tuple[bool, ...] | list[bool]) -> Box:
+    def box_of_bits(self, bv: tuple[bool, ...] | list[bool]) -> Box:
         """The box (interval) named by a bit-vector."""
 
     @abstractmethod
@@ -160,7 +164,7 @@ class Space(ABC):
             out |= memo(lo, hi)
         return out
 
-    def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
+    def box_bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
                 inner: bool = False, clip: bool = False, closed: bool = False) -> Node:
         """BDD over `name`'s bits of the cells of the closed box `box`, by one of three rules:
 
@@ -176,6 +180,25 @@ class Space(ABC):
         n = self.resolve_bits(nbits)
         ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name, closed)
         return self.ranges_bdd(mgr, mgr.bits(name, n), ranges)
+
+    # -- the earlier, abbreviated names (kept for code written against them) ------------------
+    def pt2bv(self, value: float, nbits: int | None = None, name: str = "value"
+              ) -> tuple[bool, ...]:
+        """Alias of `bits_of_point`."""
+        return self.bits_of_point(value, nbits, name)
+
+    def bv2index(self, bv: tuple[bool, ...] | list[bool]) -> int:
+        """Alias of `index_of_bits`."""
+        return self.index_of_bits(bv)
+
+    def bv2box(self, bv: tuple[bool, ...] | list[bool]) -> Box:
+        """Alias of `box_of_bits`."""
+        return self.box_of_bits(bv)
+
+    def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
+                inner: bool = False, clip: bool = False, closed: bool = False) -> Node:
+        """Alias of `box_bdd`."""
+        return self.box_bdd(mgr, name, box, nbits, inner, clip, closed)
 
     def space_bdd(self, mgr: Manager, name: str, nbits: int | None = None) -> Node:
         """BDD of every valid code of `name` at a precision (unused codes excluded)."""
@@ -281,8 +304,8 @@ class _Interval(Space):
         i = np.asarray(idx, dtype=np.int64)
         return self.faces(i, m), self.faces(i + 1, m)
 
-    def bv2box(self, bv):
-        lo, hi = self.cell_bounds(self.bv2index(bv), len(bv))
+    def box_of_bits(self, bv):
+        lo, hi = self.cell_bounds(self.index_of_bits(bv), len(bv))
         return float(lo), float(hi)
 
     def _first_face(self, a: float, m: int) -> int:
@@ -421,12 +444,12 @@ class FixedCover(_Interval):
                 pieces.append((max(lo, half) + shift, hi + shift))
         return pieces
 
-    def bv2box(self, bv):
+    def box_of_bits(self, bv):
         if len(bv) != self.num_bits:
             raise PrecisionError(
                 f"{self!r} names cells with exactly {self.num_bits} bits, got {len(bv)}"
             )
-        return super().bv2box(bv)
+        return super().box_of_bits(bv)
 
 
 @dataclass(frozen=True)
@@ -494,8 +517,8 @@ class EmbeddedGrid(Space):
         p = self.point(idx)
         return p, p
 
-    def bv2box(self, bv):
-        p = float(self.point(self.bv2index(bv)))
+    def box_of_bits(self, bv):
+        p = float(self.point(self.index_of_bits(bv)))
         return p, p
 
     def index_ranges(self, box, nbits, inner, clip, name, closed=False):
@@ -555,8 +578,8 @@ class DiscreteSet(Space):
         p = np.asarray(idx, dtype=float)
         return p, p
 
-    def bv2box(self, bv):
-        k = float(self.bv2index(bv))
+    def box_of_bits(self, bv):
+        k = float(self.index_of_bits(bv))
         return k, k
 
     def index_ranges(self, box, nbits, inner, clip, name, closed=False):

@@ -125,15 +125,15 @@ def test_shifted_grids_induce_every_fine_cell():
     fs = build(mgr, sh)
     fe = abstract(mgr, spec, Identity(), Exhaustive(), SoundBox(identity_box))
     assert fs.count_nb() == fe.count_nb() == 256
-    interior = (c.box2bdd(mgr, "x", (1 / 16, 15 / 16), 4, inner=True)
-                & c.box2bdd(mgr, "y", (1 / 16, 15 / 16), 4, inner=True))
+    interior = (c.box_bdd(mgr, "x", (1 / 16, 15 / 16), 4, inner=True)
+                & c.box_bdd(mgr, "y", (1 / 16, 15 / 16), 4, inner=True))
     assert fs.pred & interior == fe.pred & interior  # each interior fine cell on its own
     # distinct output sets for distinct interior fine cells: cell j goes to cells j-1..j+1
     cells = np.arange(1, 15)
     for j in cells:
         sel = c.point_bdd(mgr, "x", (j + 0.5) / 16, 4) & c.point_bdd(mgr, "y", 0.5, 4)
         img = mgr.exist(mgr.bits("x", 4) + mgr.bits("y", 4), fs.pred & sel)
-        want = c.box2bdd(mgr, "x_next", (j / 16 - 1e-9, (j + 1) / 16), 4) & c.box2bdd(
+        want = c.box_bdd(mgr, "x_next", (j / 16 - 1e-9, (j + 1) / 16), 4) & c.box_bdd(
             mgr, "y_next", (0.5 - 1e-9, 9 / 16), 4)
         assert img == want
 

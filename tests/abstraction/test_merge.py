@@ -73,9 +73,9 @@ def test_three_regions_of_two_overlapping_samples():
                 np.array([[3], [6]]), np.array([True, True]))
     mgr = Manager()
     f = build(mgr, s)
-    i1, i2 = X.box2bdd(mgr, "x", (0.0, 5 / 8), 3, inner=True), X.box2bdd(
+    i1, i2 = X.box_bdd(mgr, "x", (0.0, 5 / 8), 3, inner=True), X.box_bdd(
         mgr, "x", (3 / 8, 1.0), 3, inner=True)
-    o1, o2 = X.box2bdd(mgr, "y", (0.0, 0.49), 3), X.box2bdd(mgr, "y", (0.26, 0.874), 3)
+    o1, o2 = X.box_bdd(mgr, "y", (0.0, 0.49), 3), X.box_bdd(mgr, "y", (0.26, 0.874), 3)
     want = (i1 & i2 & o1 & o2) | (i1 & ~i2 & o1) | (~i1 & i2 & o2)
     assert f.pred == want
     assert f.pred == build(mgr, s, method="tree").pred
@@ -92,7 +92,7 @@ def test_disjoint_outputs_of_overlapping_samples_are_caught():
             build(mgr, s, method=method)
         f = build(mgr, s, method=method, check=False)
         assert f.meta["conflicting_inputs"] is True
-        overlap = X.box2bdd(mgr, "x", (2 / 8, 4 / 8), 3, inner=True)
+        overlap = X.box_bdd(mgr, "x", (2 / 8, 4 / 8), 3, inner=True)
         assert mgr.exist(f.output_bits, f.pred) & overlap == mgr.false  # they block
         assert f.count_nb() == 4  # cells 0, 1, 4, 5 keep their one sample
 

@@ -1,18 +1,18 @@
 """Fixtures of the controller tests: a sound Dubins reach controller, synthesized once.
 
-`pythonpath = ["."]` puts the project root on `sys.path`, so `controllers` and `envs` are the
-project's packages, not these test directories (which have no `__init__.py`).
+This folder is the package `tests.controllers`, so `controllers` and `envs` are the project's
+packages (`pythonpath = ["."]` puts the project root on `sys.path`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import pytest
 
 import envs
 from controllers import ControllerPolicy
+from redax import GameResult, Interface, MemorylessController, Problem
 from redax.examples import dubins_problem, dubins_sound
 from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
@@ -20,12 +20,12 @@ from redax.samplers import Exhaustive
 
 @dataclass
 class Synthesized:
-    problem: Any
-    components: dict
-    result: Any
+    problem: Problem
+    components: dict[str, Interface]
+    result: GameResult
 
     @property
-    def controller(self) -> Any:
+    def controller(self) -> MemorylessController | None:
         return self.result.controller
 
 

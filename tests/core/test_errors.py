@@ -54,7 +54,7 @@ def f(mgr: Manager) -> Interface:
 def test_point_out_of_domain(space, value, pattern) -> None:
     n = 3 if space.num_bits is None else None
     with pytest.raises(OutOfDomainError, match=pattern):
-        space.pt2bv(value, n, name="speed")
+        space.bits_of_point(value, n, name="speed")
     with pytest.raises(OutOfDomainError, match=pattern):
         space.index([0.0, value], n, name="speed")
 
@@ -76,7 +76,7 @@ def test_box_out_of_domain(mgr: Manager, space, box, pattern) -> None:
     mgr.register("x", space)
     n = 3 if space.num_bits is None else None
     with pytest.raises(OutOfDomainError, match=pattern):
-        space.box2bdd(mgr, "x", box, n)
+        space.box_bdd(mgr, "x", box, n)
 
 
 def test_box_sink_out_of_domain_names_the_variable(mgr: Manager) -> None:
@@ -86,7 +86,7 @@ def test_box_sink_out_of_domain_names_the_variable(mgr: Manager) -> None:
 
 def test_unused_code_of_fixed_cover_is_out_of_domain() -> None:
     with pytest.raises(OutOfDomainError, match=r"\(True, True, False\) is an unused code"):
-        FixedCover(0, 1, 5).bv2box((True, True, False))
+        FixedCover(0, 1, 5).box_of_bits((True, True, False))
 
 
 def test_unused_codes_of_periodic_fixed_cover_are_out_of_domain() -> None:
@@ -96,7 +96,7 @@ def test_unused_codes_of_periodic_fixed_cover_are_out_of_domain() -> None:
     for code in set(range(8)) - used:
         bv = tuple(bool((code >> (2 - k)) & 1) for k in range(3))
         with pytest.raises(OutOfDomainError, match=r"is an unused code of FixedCover"):
-            ring.bv2index(bv)
+            ring.index_of_bits(bv)
 
 
 # ------------------------------------------------------------------------------ unknown variables
@@ -295,14 +295,14 @@ def test_coarsen_to_negative_bits(f: Interface) -> None:
 
 def test_bitvector_of_wrong_length_for_fixed_cover() -> None:
     with pytest.raises(PrecisionError, match=r"exactly 3 bits, got 2"):
-        FixedCover(0, 1, 8).bv2box((True, False))
+        FixedCover(0, 1, 8).box_of_bits((True, False))
 
 
 def test_wrong_precision_requests() -> None:
     with pytest.raises(PrecisionError, match=r"has exactly 3 bits, not 4"):
-        FixedCover(0, 1, 8).pt2bv(0.5, 4)
+        FixedCover(0, 1, 8).bits_of_point(0.5, 4)
     with pytest.raises(PrecisionError, match=r"dynamic precision: give the number of bits"):
-        X.pt2bv(0.5)
+        X.bits_of_point(0.5)
     with pytest.raises(PrecisionError, match=r"precision must be in 0\.\.62 bits, got 63"):
         X.ncells(63)
 

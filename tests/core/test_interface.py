@@ -59,10 +59,10 @@ def test_quantifiers_and_relational_product(mgr: Manager) -> None:
 def test_rename_count_pick_support(mgr: Manager) -> None:
     mgr.register("a", X)
     mgr.register("b", X)
-    a = X.box2bdd(mgr, "a", (1.5, 4.5), 3)  # cells 1..4
+    a = X.box_bdd(mgr, "a", (1.5, 4.5), 3)  # cells 1..4
     mgr.ensure_bits("b", 3)  # let's targets must be declared
     b = mgr.let({f"a_{k}": f"b_{k}" for k in range(3)}, a)
-    assert b == X.box2bdd(mgr, "b", (1.5, 4.5), 3)
+    assert b == X.box_bdd(mgr, "b", (1.5, 4.5), 3)
     assert mgr.count(a, 3) == 4 and mgr.count(mgr.false, 3) == 0
     assert mgr.support(b) <= set(mgr.bits("b", 3))
     assert len(list(mgr.pick_iter(a, mgr.bits("a", 3)))) == 4
@@ -73,8 +73,8 @@ def test_rename_count_pick_support(mgr: Manager) -> None:
 
 def test_dump_and_load_several_roots(mgr: Manager, tmp_path) -> None:
     mgr.register("a", X)
-    a = X.box2bdd(mgr, "a", (1.5, 4.5), 3)
-    c = X.box2bdd(mgr, "a", (6.0, 8.0), 2)
+    a = X.box_bdd(mgr, "a", (1.5, 4.5), 3)
+    c = X.box_bdd(mgr, "a", (6.0, 8.0), 2)
     path = str(tmp_path / "roots.json")
     mgr.dump(path, {"a": a, "c": c})
     other = Manager()
@@ -158,7 +158,7 @@ def test_operators_dispatch_to_ops(mgr: Manager) -> None:
 
 def test_meta_is_kept_by_hiding(mgr: Manager) -> None:
     mgr.register("y", X)
-    f = Interface(mgr, {"x": X}, {"y": X}, X.box2bdd(mgr, "y", (0, 1), 2), meta={"empirical": True})
+    f = Interface(mgr, {"x": X}, {"y": X}, X.box_bdd(mgr, "y", (0, 1), 2), meta={"empirical": True})
     assert f.meta == {"empirical": True}
     assert ohide("y", f).meta == {"empirical": True}
 

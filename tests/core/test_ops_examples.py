@@ -14,7 +14,7 @@ RING8 = DynamicCover(0.0, 8.0, periodic=True)
 
 def cells(mgr: Manager, space, name: str, node, nbits: int) -> list[int]:
     bits = mgr.bits(name, nbits)
-    return sorted(space.bv2index(tuple(a[b] for b in bits)) for a in mgr.pick_iter(node, bits))
+    return sorted(space.index_of_bits(tuple(a[b] for b in bits)) for a in mgr.pick_iter(node, bits))
 
 
 def relation(mgr: Manager, x: str, xs, y: str, ys, pairs: dict[int, list[int]],
@@ -60,8 +60,8 @@ def test_box_over_and_under_approximation_on_three_bit_cover() -> None:
 def test_box_ends_on_cell_boundaries(box, over, inner) -> None:
     mgr = Manager()
     mgr.register("x", X8)
-    assert cells(mgr, X8, "x", X8.box2bdd(mgr, "x", box, 3), 3) == over
-    assert cells(mgr, X8, "x", X8.box2bdd(mgr, "x", box, 3, inner=True), 3) == inner
+    assert cells(mgr, X8, "x", X8.box_bdd(mgr, "x", box, 3), 3) == over
+    assert cells(mgr, X8, "x", X8.box_bdd(mgr, "x", box, 3, inner=True), 3) == inner
 
 
 @pytest.mark.parametrize(
@@ -79,8 +79,8 @@ def test_box_ends_on_cell_boundaries(box, over, inner) -> None:
 def test_wrap_around_boxes_on_periodic_cover(box, over, inner) -> None:
     mgr = Manager()
     mgr.register("th", RING8)
-    assert cells(mgr, RING8, "th", RING8.box2bdd(mgr, "th", box, 3), 3) == over
-    assert cells(mgr, RING8, "th", RING8.box2bdd(mgr, "th", box, 3, inner=True), 3) == inner
+    assert cells(mgr, RING8, "th", RING8.box_bdd(mgr, "th", box, 3), 3) == over
+    assert cells(mgr, RING8, "th", RING8.box_bdd(mgr, "th", box, 3, inner=True), 3) == inner
 
 
 def test_box_starting_a_rounding_error_below_the_wrap_point() -> None:
@@ -88,7 +88,7 @@ def test_box_starting_a_rounding_error_below_the_wrap_point() -> None:
     ring = DynamicCover(0.0, 1.0, periodic=True)
     mgr = Manager()
     mgr.register("a", ring)
-    node = ring.box2bdd(mgr, "a", (-1e-20, 0.5), 3)
+    node = ring.box_bdd(mgr, "a", (-1e-20, 0.5), 3)
     assert cells(mgr, ring, "a", node, 3) == [0, 1, 2, 3, 4, 7]
     assert ring.index(np.array([-1e-20, np.nextafter(1.0, 0.0)]), 3).tolist() == [7, 7]
 
@@ -96,17 +96,17 @@ def test_box_starting_a_rounding_error_below_the_wrap_point() -> None:
 def test_clipped_box_is_the_box_cut_to_the_space() -> None:
     mgr = Manager()
     mgr.register("x", X8)
-    clipped = X8.box2bdd(mgr, "x", (-3.0, 2.5), 3, clip=True)
-    assert clipped == X8.box2bdd(mgr, "x", (0.0, 2.5), 3)
-    assert X8.box2bdd(mgr, "x", (9.0, 12.0), 3, clip=True) == mgr.false
+    clipped = X8.box_bdd(mgr, "x", (-3.0, 2.5), 3, clip=True)
+    assert clipped == X8.box_bdd(mgr, "x", (0.0, 2.5), 3)
+    assert X8.box_bdd(mgr, "x", (9.0, 12.0), 3, clip=True) == mgr.false
 
 
 def test_coarser_precision_box_is_union_of_finer_cells() -> None:
     mgr = Manager()
     mgr.register("x", X8)
-    coarse = X8.box2bdd(mgr, "x", (2.5, 5.1), 1)  # cells [0, 4), [4, 8]
+    coarse = X8.box_bdd(mgr, "x", (2.5, 5.1), 1)  # cells [0, 4), [4, 8]
     assert cells(mgr, X8, "x", coarse, 1) == [0, 1]
-    assert cells(mgr, X8, "x", X8.box2bdd(mgr, "x", (2.5, 5.1), 2), 2) == [1, 2]
+    assert cells(mgr, X8, "x", X8.box_bdd(mgr, "x", (2.5, 5.1), 2), 2) == [1, 2]
 
 
 # ------------------------------------------------------------------------------ refine
@@ -117,9 +117,9 @@ def test_refine_of_two_overlapping_boxes_matches_the_paper() -> None:
     mgr.register("y", X8)
     f1 = Interface.io_box(mgr, ins, outs, {"x": (0, 4)}, {"y": (1, 5)}, bits={"x": 3, "y": 3})
     f2 = Interface.io_box(mgr, ins, outs, {"x": (2, 6)}, {"y": (3, 7)}, bits={"x": 3, "y": 3})
-    i1 = X8.box2bdd(mgr, "x", (0, 4), 3, inner=True)
-    i2 = X8.box2bdd(mgr, "x", (2, 6), 3, inner=True)
-    o1, o2 = X8.box2bdd(mgr, "y", (1, 5), 3), X8.box2bdd(mgr, "y", (3, 7), 3)
+    i1 = X8.box_bdd(mgr, "x", (0, 4), 3, inner=True)
+    i2 = X8.box_bdd(mgr, "x", (2, 6), 3, inner=True)
+    o1, o2 = X8.box_bdd(mgr, "y", (1, 5), 3), X8.box_bdd(mgr, "y", (3, 7), 3)
     r = refine(f1, f2)
     assert r.pred == (i1 & i2 & o1 & o2) | (i1 & ~i2 & o1) | (~i1 & i2 & o2)
     assert r.count_nb() == 6  # x cells 0..3 and 2..5
@@ -208,7 +208,7 @@ def test_nary_compose_of_a_diamond_in_any_order() -> None:
     g1 = Interface(mgr, {"y": s}, {"z": s}, relation(mgr, "y", s, "z", s, {1: [0], 2: [1]}))
     g2 = Interface(mgr, {"y": s}, {"w": s}, relation(mgr, "y", s, "w", s, {1: [3], 2: [3]}))
     h_pred = (relation(mgr, "z", s, "v", s, {0: [2], 1: [3]})
-              & s.box2bdd(mgr, "w", (3, 3)))
+              & s.box_bdd(mgr, "w", (3, 3)))
     h = Interface(mgr, {"z": s, "w": s}, {"v": s}, h_pred)
     want = ((f >> g1) >> g2) >> h
     for order in ((h, g2, g1, f), (g1, h, f, g2), (f, g1, g2, h)):

@@ -29,7 +29,7 @@ def test_a_point_lies_in_the_closed_box_of_its_own_cell(cover, seed) -> None:
     assert np.all((0 <= idx) & (idx < space.ncells(nbits)))
     # the bit-vector of each point decodes to the same box
     for p in pts[:: max(1, len(pts) // 8)]:
-        b_lo, b_hi = space.bv2box(space.pt2bv(p, nbits))
+        b_lo, b_hi = space.box_of_bits(space.bits_of_point(p, nbits))
         assert b_lo <= p <= b_hi
 
 

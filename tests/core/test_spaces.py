@@ -25,7 +25,7 @@ def decode(space: Space, mgr: Manager, name: str, node, nbits: int) -> set[int]:
     """The cell indices of a BDD over `name`'s first `nbits` bits."""
     bits = mgr.bits(name, nbits)
     assert mgr.support(node) <= set(bits)
-    return {space.bv2index(tuple(a[b] for b in bits)) for a in mgr.pick_iter(node, bits)}
+    return {space.index_of_bits(tuple(a[b] for b in bits)) for a in mgr.pick_iter(node, bits)}
 
 
 def _cover(lb_ub: tuple[float, float], periodic: bool, kind: str, n: int
@@ -51,9 +51,9 @@ def test_point_lies_in_the_box_of_its_bitvector_at_every_precision(lb_ub, period
     w = lb + np.mod(v - lb, ub - lb) if periodic else v
     tol = 1e-9 * (ub - lb)
     for k in range(n + 1):
-        bv = space.pt2bv(v, k)
+        bv = space.bits_of_point(v, k)
         assert len(bv) == k
-        lo, hi = space.bv2box(bv)
+        lo, hi = space.box_of_bits(bv)
         assert hi - lo == pytest.approx((ub - lb) / 2**k)
         inside = lo - tol <= w <= hi + tol
         if periodic and not inside:  # w within rounding of ub is the point lb of cell 0
@@ -79,11 +79,11 @@ def test_fixed_cover_point_in_box_and_vectorized_codes(lb_ub, periodic, half, fr
     tol = 1e-9 * (ub - lb)
     assert np.all((lo - tol <= values) & (values <= hi + tol))
     for v, c, i in zip(values, codes, idx, strict=True):
-        bv = space.pt2bv(v)
+        bv = space.bits_of_point(v)
         assert len(bv) == space.num_bits
         assert int("".join("1" if b else "0" for b in bv) or "0", 2) == c
-        assert space.bv2index(bv) == i
-        b_lo, b_hi = space.bv2box(bv)
+        assert space.index_of_bits(bv) == i
+        b_lo, b_hi = space.box_of_bits(bv)
         assert b_lo - tol <= v <= b_hi + tol
 
 
@@ -94,14 +94,14 @@ def test_embedded_grid_point_is_its_own_box(num, lb, width, pick) -> None:
     grid = EmbeddedGrid(num, lb, ub)
     k = pick % num
     p = float(grid.points[k])
-    bv = grid.pt2bv(p)
+    bv = grid.bits_of_point(p)
     assert len(bv) == grid.num_bits
-    assert grid.bv2index(bv) == k
-    assert grid.bv2box(bv) == (pytest.approx(p), pytest.approx(p))
+    assert grid.index_of_bits(bv) == k
+    assert grid.box_of_bits(bv) == (pytest.approx(p), pytest.approx(p))
     # a point off the grid goes to its nearest grid point
     if num > 1:
         q = p + 0.3 * grid.step * (1 if k < num - 1 else -1)
-        assert grid.bv2box(grid.pt2bv(q))[0] == pytest.approx(p)
+        assert grid.box_of_bits(grid.bits_of_point(q))[0] == pytest.approx(p)
 
 
 @EXAMPLES
@@ -109,9 +109,9 @@ def test_embedded_grid_point_is_its_own_box(num, lb, width, pick) -> None:
 def test_discrete_set_element_is_its_own_box(n, pick) -> None:
     space = DiscreteSet(n)
     k = pick % n
-    bv = space.pt2bv(k)
-    assert space.bv2box(bv) == (k, k)
-    assert space.bv2index(bv) == k
+    bv = space.bits_of_point(k)
+    assert space.box_of_bits(bv) == (k, k)
+    assert space.index_of_bits(bv) == k
     assert len(bv) == space.num_bits
 
 
@@ -140,7 +140,7 @@ def test_gray_neighbours_of_periodic_fixed_cover_differ_in_one_bit(lb_ub, half) 
     # every code names back its cell
     for i, c in enumerate(codes):
         bv = tuple(bool((int(c) >> (space.num_bits - 1 - k)) & 1) for k in range(space.num_bits))
-        assert space.bv2index(bv) == i
+        assert space.index_of_bits(bv) == i
 
 
 @EXAMPLES
@@ -160,12 +160,12 @@ def test_truncating_a_bitvector_gives_the_enclosing_cell(lb_ub, periodic, frac, 
     lb, ub = lb_ub
     space = DynamicCover(lb, ub, periodic=periodic)
     v = lb + frac * (ub - lb)
-    bv = space.pt2bv(v, n)
-    lo, hi = space.bv2box(bv)
+    bv = space.bits_of_point(v, n)
+    lo, hi = space.box_of_bits(bv)
     tol = 1e-9 * (ub - lb)
     for k in range(n):
-        assert space.pt2bv(v, k) == bv[:k]
-        c_lo, c_hi = space.bv2box(bv[:k])
+        assert space.bits_of_point(v, k) == bv[:k]
+        c_lo, c_hi = space.box_of_bits(bv[:k])
         assert c_lo - tol <= lo and hi <= c_hi + tol
 
 
@@ -209,8 +209,8 @@ def test_box_bdds_are_the_cells_meeting_or_inside_the_box(data, lb_ub, periodic,
     mgr = Manager()
     mgr.register("x", space)
     mgr.declare("x", bits=nbits)
-    over = space.box2bdd(mgr, "x", (a, b), nbits)
-    inner = space.box2bdd(mgr, "x", (a, b), nbits, inner=True)
+    over = space.box_bdd(mgr, "x", (a, b), nbits)
+    inner = space.box_bdd(mgr, "x", (a, b), nbits, inner=True)
     want_over, want_inner = _reference(a_u, b_u, m, periodic)
     assert decode(space, mgr, "x", over, nbits) == want_over
     assert decode(space, mgr, "x", inner, nbits) == want_inner
@@ -218,8 +218,8 @@ def test_box_bdds_are_the_cells_meeting_or_inside_the_box(data, lb_ub, periodic,
     assert mgr.count(over, nbits) == len(want_over)
     if periodic and b_u - a_u < SUB * m and b > ub:
         # the same wrap-around box written with lo > hi
-        assert space.box2bdd(mgr, "x", (a, b - (ub - lb)), nbits) == over
-        assert space.box2bdd(mgr, "x", (a, b - (ub - lb)), nbits, inner=True) == inner
+        assert space.box_bdd(mgr, "x", (a, b - (ub - lb)), nbits) == over
+        assert space.box_bdd(mgr, "x", (a, b - (ub - lb)), nbits, inner=True) == inner
 
 
 @EXAMPLES
@@ -231,10 +231,10 @@ def test_embedded_grid_box_is_the_points_inside(num, ja, length) -> None:
     a, b = -1.0 + grid.step * ja / 7, -1.0 + grid.step * jb / 7
     mgr = Manager()
     mgr.register("u", grid)
-    node = grid.box2bdd(mgr, "u", (a, b), clip=True)
+    node = grid.box_bdd(mgr, "u", (a, b), clip=True)
     want = {k for k in range(num) if ja <= 7 * k <= jb}
     assert decode(grid, mgr, "u", node, grid.num_bits) == want
-    assert grid.box2bdd(mgr, "u", (a, b), inner=True, clip=True) == node
+    assert grid.box_bdd(mgr, "u", (a, b), inner=True, clip=True) == node
 
 
 @EXAMPLES
@@ -244,7 +244,7 @@ def test_discrete_set_box_is_the_integers_inside(n, ja, length) -> None:
     a, b = ja / 2, (ja + length) / 2
     mgr = Manager()
     mgr.register("k", space)
-    node = space.box2bdd(mgr, "k", (a, b), clip=True)
+    node = space.box_bdd(mgr, "k", (a, b), clip=True)
     want = {k for k in range(n) if a <= k <= b}
     assert decode(space, mgr, "k", node, space.num_bits) == want
 
@@ -261,8 +261,8 @@ def test_space_bdd_holds_exactly_the_cells(lb_ub, periodic, half) -> None:
     if bins <= 32:
         assert decode(space, mgr, "x", node, space.num_bits) == set(range(bins))
     # the whole interval, over- or under-approximated, is the whole space
-    assert space.box2bdd(mgr, "x", lb_ub) == node
-    assert space.box2bdd(mgr, "x", lb_ub, inner=True) == node
+    assert space.box_bdd(mgr, "x", lb_ub) == node
+    assert space.box_bdd(mgr, "x", lb_ub, inner=True) == node
 
 
 def test_dynamic_cover_space_bdd_is_true_and_ncells_doubles() -> None:
@@ -280,7 +280,7 @@ def test_point_bdd_is_the_cube_of_pt2bv() -> None:
     mgr.register("th", space)
     node = space.point_bdd(mgr, "th", 3.0, 4)
     assert mgr.count(node, 4) == 1
-    bv = space.pt2bv(3.0, 4)
+    bv = space.bits_of_point(3.0, 4)
     assert mgr.pick(node, mgr.bits("th", 4)) == dict(zip(mgr.bits("th", 4), bv, strict=True))
     # 3.0 is in the last of 16 cells of [-pi, pi): index 15, Gray code 1000
     assert space.index(3.0, 4) == 15 and bv == (True, False, False, False)
@@ -324,9 +324,9 @@ def test_box_rules_on_faces_closed_half_open_and_inner(data, lb_ub, periodic, ki
     mgr = Manager()
     mgr.register("x", space)
     mgr.declare("x", bits=nbits)
-    got = {"closed": space.box2bdd(mgr, "x", (a, b), nbits, closed=True),
-           "half-open": space.box2bdd(mgr, "x", (a, b), nbits),
-           "inner": space.box2bdd(mgr, "x", (a, b), nbits, inner=True)}
+    got = {"closed": space.box_bdd(mgr, "x", (a, b), nbits, closed=True),
+           "half-open": space.box_bdd(mgr, "x", (a, b), nbits),
+           "inner": space.box_bdd(mgr, "x", (a, b), nbits, inner=True)}
     want = _reference_rules(space, nbits, a, b)
     for rule, node in got.items():
         assert decode(space, mgr, "x", node, nbits) == want[rule], (rule, a, b)
@@ -339,3 +339,19 @@ def test_an_obstacle_edge_on_a_face_keeps_its_row_of_cells() -> None:
     problem = dubins_problem(3, obstacles=[((0.0, 1.0), (-0.5, 0.5))])
     assert problem.safe().count() == 8**3 - 4 * 4 * 8  # half-open cells left 8^3 - 3 * 3 * 8
     assert problem.avoid().count() == 4 * 4 * 8
+
+
+def test_the_abbreviated_names_are_aliases_of_the_spelled_out_ones() -> None:
+    mgr = Manager()
+    for space, n in [(DynamicCover(-1.0, 3.0, periodic=True), 5), (FixedCover(0.0, 1.0, 6), 3),
+                     (EmbeddedGrid(5, -1.0, 1.0), 3), (DiscreteSet(7), 3)]:
+        v = float(space.cell_bounds(np.int64(2), n)[0])
+        bv = space.bits_of_point(v, n)
+        assert space.pt2bv(v, n) == bv and len(bv) == n
+        assert space.bv2index(bv) == space.index_of_bits(bv) == 2
+        assert space.bv2box(bv) == space.box_of_bits(bv)
+        name = f"x{n}{type(space).__name__}"
+        mgr.register(name, space)
+        mgr.ensure_bits(name, n)
+        box = space.box_of_bits(bv)
+        assert space.box2bdd(mgr, name, box, n) == space.box_bdd(mgr, name, box, n)
