@@ -94,11 +94,53 @@ def _in_boxes(point: np.ndarray, boxes: np.ndarray) -> bool:
 class DubinsEnv(FrameRendering, gym.Env):
     """Gymnasium environment ``redax/Dubins-v0``: reach a target box, avoiding obstacles.
 
-    Observation: the state ``(px, py, theta)`` (float64). The observation box is the domain
-    widened by ``V_MAX`` in ``px, py`` so the last observation, one step past the domain
+    ## Description
+
+    The paper's Dubins vehicle (module docstring) on ``[-2, 2]^2 x [-pi, pi)``, stepping once
+    per action.
+
+    ## Action Space
+
+    ``Box([0, -1], [1, 1], (2,), float64)``, normalized; with ``physical_actions=True``
+    ``Box([0, -1.5], [0.5, 1.5], (2,), float64)``, in physical units.
+
+    | Num | Action                 | Min | Max | Physical (``physical_actions=True``) |
+    |-----|------------------------|-----|-----|--------------------------------------|
+    | 0   | speed ``v / 0.5``      | 0   | 1   | ``v`` in ``[0, 0.5]``                |
+    | 1   | steering ``omega/1.5`` | -1  | 1   | ``omega`` in ``[-1.5, 1.5]``         |
+
+    ## Observation Space
+
+    ``Box([-2.5, -2.5, -pi], [2.5, 2.5, pi], (3,), float64)``: the state. The box is the domain
+    widened by ``V_MAX`` in ``px, py``, so the last observation, one step past the domain
     border, still lies in it.
 
-    Constructor options:
+    | Num | Observation        | Min   | Max  |
+    |-----|--------------------|-------|------|
+    | 0   | ``px``             | -2.5  | 2.5  |
+    | 1   | ``py``             | -2.5  | 2.5  |
+    | 2   | heading ``theta``  | -pi   | pi   |
+
+    ## Rewards
+
+    ``-1`` per step, plus ``+100`` on reaching the target and ``-100`` on leaving the domain or
+    hitting an obstacle.
+
+    ## Starting State
+
+    Uniform over the domain minus target and obstacles, or as ``initial_state`` says;
+    ``reset(options={"state": s})`` starts from ``s`` (theta is wrapped; px, py must lie in the
+    domain and outside the obstacles, otherwise :class:`EnvInputError`).
+
+    ## Episode End
+
+    Termination, checked on the new state in this order, with ``info["reason"]``:
+    ``"out_of_domain"`` (px or py outside ``[-2, 2]``), ``"obstacle"`` (in an obstacle box),
+    ``"target"`` (in the target; ``info["success"] = True``). While running ``reason`` is None.
+    Truncation: 200 steps (``max_episode_steps`` of the registration).
+
+    ## Parameters
+
         target: ``(2, 2)`` box over ``(px, py)`` (any theta) or ``(3, 2)`` box over the state;
             default ``[-0.4, 0.4]^2``; ``None``: no target (a run ends only at the border, an
             obstacle or the time limit, e.g. for a patrol).
@@ -109,15 +151,9 @@ class DubinsEnv(FrameRendering, gym.Env):
         physical_actions: act in ``(v, omega)`` instead of the normalized action.
         length: the vehicle length ``L``.
 
-    ``reset(options={"state": s})`` starts from ``s`` (theta is wrapped; px, py must lie in the
-    domain and outside the obstacles, otherwise :class:`EnvInputError`).
+    ## Version History
 
-    Termination, checked on the new state in this order, with ``info["reason"]``:
-    ``"out_of_domain"`` (px or py outside ``[-2, 2]``), ``"obstacle"`` (in an obstacle box),
-    ``"target"`` (in the target; ``info["success"] = True``). While running ``reason`` is None.
-
-    Reward: ``-1`` per step, plus ``+100`` on reaching the target and ``-100`` on leaving the
-    domain or hitting an obstacle.
+    - v0: the initial version (the paper's dynamics, normalized actions, target, obstacles).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}

@@ -173,22 +173,47 @@ def _box(name: str, value: object) -> np.ndarray:
 class LunarLanderEnv(FrameRendering, gym.Env):
     """Gymnasium environment ``redax/LunarLander-v0`` (pymunk physics, flat ground, pad at 0).
 
-    Observation: the 6-D state (float64; no leg-contact flags, see ``info``). Action:
-    ``Box([-1, -1], [1, 1])`` float64, ``(main, lateral)``.
+    ## Description
 
-    Constructor options:
-        region: ``(6, 2)`` region of interest, default the paper's ``px [-1, 1], py [0, 1.3],
-            vx, vy [-1, 1], theta [-pi/5, pi/5], omega [-.6, .6]``.
-        target: optional ``(6, 2)`` box; reaching it (in flight or not) is success ``"target"``.
-            Default None: the task is landing on the pad.
-        initial_state: ``(6, 2)`` box sampled uniformly (default ``px [-.3, .3], py [.9, 1.2]``,
-            the rest in ``[-.1, .1]``) or a callable ``f(np_random) -> state``.
-        engine_noise: Gymnasium's engine dispersion times this factor (default 0, seeded by
-            ``reset(seed=...)``).
-        max_landing_speed: normalized ``hypot(vx, vy)`` above which a touchdown is a crash.
-        rest_tolerance: ``|vx|, |vy|, |omega|`` at or below it (normalized) count as at rest.
+    Gymnasium's continuous lunar lander in its normalized units (module docstring), on flat
+    ground with the pad at ``px in [-0.2, 0.2]``; one step is one frame of ``1/50`` s.
 
-    ``reset(options={"state": s})`` starts from ``s``, which must lie in ``region``.
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float64)``, as Gymnasium's continuous lander:
+
+    | Num | Action                                  | Min | Max |
+    |-----|-----------------------------------------|-----|-----|
+    | 0   | main engine (off at ``<= 0``)           | -1  | 1   |
+    | 1   | lateral engines (off in ``[-.5, .5]``)  | -1  | 1   |
+
+    ## Observation Space
+
+    The 6-D state, float64 (no leg-contact flags: see ``info``). The box is the wider of the
+    bounds below and ``region`` widened by 1.
+
+    | Num | Observation         | Min    | Max   |
+    |-----|---------------------|--------|-------|
+    | 0   | ``px``              | -2.5   | 2.5   |
+    | 1   | ``py`` (0: feet on the ground) | -2.5 | 2.5 |
+    | 2   | ``vx``              | -10    | 10    |
+    | 3   | ``vy``              | -10    | 10    |
+    | 4   | ``theta``           | -2 pi  | 2 pi  |
+    | 5   | ``omega``           | -10    | 10    |
+
+    ## Rewards
+
+    Gymnasium's shaping: the change of ``-100 |(px, py)| - 100 |(vx, vy)| - 100 |theta|
+    + 10 * legs in contact``, minus ``0.3 u1 + 0.03 |u2|``; the final step's reward is instead
+    ``+100`` on success and ``-100`` on a crash or leaving the region.
+
+    ## Starting State
+
+    Uniform over ``px [-.3, .3], py [.9, 1.2]``, the rest in ``[-.1, .1]``, or as
+    ``initial_state`` says; ``reset(options={"state": s})`` starts from ``s``, which must lie
+    in ``region``.
+
+    ## Episode End
 
     Termination (after each frame, first match), ``info["reason"]``:
         ``"hull_contact"`` the hull touches the ground (crash);
@@ -202,14 +227,29 @@ class LunarLanderEnv(FrameRendering, gym.Env):
     While in contact but not settled the episode continues; while running ``reason`` is None.
     ``info`` also holds ``success``, ``leg_contact`` (left, right), ``hull_contact``, ``touched``
     (the lander has touched the ground at some frame of this episode),
-    ``main_power`` (u1) and ``side_power`` (u2).
+    ``main_power`` (u1) and ``side_power`` (u2). Truncation: 1000 frames
+    (``max_episode_steps`` of the registration).
 
-    Reward (Gymnasium's shaping): the change of ``-100 |(px, py)| - 100 |(vx, vy)|
-    - 100 |theta| + 10 * legs in contact``, minus ``0.3 u1 + 0.03 |u2|``; the final step's
-    reward is instead ``+100`` on success and ``-100`` on a crash or leaving the region.
+    ## Parameters
+
+        region: ``(6, 2)`` region of interest, default the paper's ``px [-1, 1], py [0, 1.3],
+            vx, vy [-1, 1], theta [-pi/5, pi/5], omega [-.6, .6]``.
+        target: optional ``(6, 2)`` box; reaching it (in flight or not) is success ``"target"``.
+            Default None: the task is landing on the pad.
+        initial_state: ``(6, 2)`` box sampled uniformly (default: the starting state above) or
+            a callable ``f(np_random) -> state``.
+        engine_noise: Gymnasium's engine dispersion times this factor (default 0, seeded by
+            ``reset(seed=...)``).
+        max_landing_speed: normalized ``hypot(vx, vy)`` above which a touchdown is a crash.
+        rest_tolerance: ``|vx|, |vy|, |omega|`` at or below it (normalized) count as at rest.
 
     In flight the environment and :class:`LanderSimulator` run the same arithmetic
     (:class:`envs.lander_physics.LanderWorld`), so their states agree to rounding.
+
+    ## Version History
+
+    - v0: the initial version (pymunk physics of Gymnasium's lander on flat ground, the
+      paper's region, landing on the pad as the task).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": lp.FPS}

@@ -42,10 +42,14 @@ def _decode(space: Space, idx: int) -> Any:
 class MemorylessController:
     """Allowed state-input pairs plus the level of each winning state.
 
-    Parameters: the manager, the state and control variables with their spaces, the precision
-    (bits) of every state and control variable, the `allowed` BDD over (x, u), the list of basins
-    `levels`, the game `kind` ("reach", "reach-avoid" or "safety"), and `sound` (False when an
-    interrupted safety game stopped before its fixed point).
+    Parameters:
+        mgr: the manager.
+        states, controls: the state and control variables with their spaces.
+        prec: the precision (bits) of every state and control variable.
+        allowed: the BDD over (x, u) of the allowed pairs.
+        levels: the basins `B_0 ⊆ B_1 ⊆ ...` (a state's level is the first basin holding it).
+        kind: the game, "reach", "reach-avoid" or "safety".
+        sound: False when an interrupted safety game stopped before its fixed point.
     """
 
     def __init__(self, mgr: Manager, states: Mapping[str, Space], controls: Mapping[str, Space],
