@@ -29,8 +29,18 @@ from typing import Any
 import numpy as np
 
 from redax.bdd import Manager, Node
+from redax.controller import MemorylessController
 from redax.errors import PersistError
-from redax.persist import Bundle, atomic_write, read_bundle, read_document, write_bundle
+from redax.persist import (
+    Bundle,
+    atomic_write,
+    controller_from,
+    controller_parts,
+    read_bundle,
+    read_document,
+    write_bundle,
+)
+from redax.spaces import Space
 
 GAME_KIND = "game-checkpoint"
 
@@ -72,7 +82,11 @@ class Checkpoint:
         return self.seconds is not None and since >= self.seconds
 
 
-def as_checkpoint(spec: Checkpoint | str | os.PathLike | None) -> Checkpoint | None:
+CheckpointLike = Checkpoint | str | os.PathLike[str]
+"""Where to save: a `Checkpoint`, or a path (saved every iteration)."""
+
+
+def as_checkpoint(spec: CheckpointLike | None) -> Checkpoint | None:
     """A `Checkpoint` from a path (saved every iteration) or a `Checkpoint`."""
     if spec is None or isinstance(spec, Checkpoint):
         return spec
@@ -91,14 +105,18 @@ class GameCheckpoint:
     roots: dict[str, Node]
     trace: list[dict[str, Any]]
     fixed_point: bool = False
-    controller: Any = None
+    controller: MemorylessController | None = None
     payload: dict[str, Any] = field(default_factory=dict)
 
 
+ResumeLike = GameCheckpoint | str | os.PathLike[str]
+"""What a game resumes from: a loaded `GameCheckpoint`, or the path of one."""
+
+
 def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
-                         variables: Mapping[str, Any], z: Node, roots: Mapping[str, Node],
+                         variables: Mapping[str, Space], z: Node, roots: Mapping[str, Node],
                          trace: list[dict[str, Any]], fixed_point: bool,
-                         controller: Any = None, stalled: bool = False,
+                         controller: MemorylessController | None = None, stalled: bool = False,
                          predecessor: Mapping[str, Any] | None = None,
                          config: Mapping[str, Any] | None = None) -> None:
     """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
@@ -108,33 +126,26 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
     all_roots = {"z": z, **{f"state:{k}": v for k, v in roots.items()}}
     ctrl = None
     if controller is not None:
-        all_roots["controller:allowed"] = controller.allowed
-        all_roots.update({f"controller:level_{k}": v for k, v in enumerate(controller.levels)})
-        ctrl = {"states": list(controller.states), "controls": list(controller.controls),
-                "prec": controller.prec, "levels": len(controller.levels),
-                "kind": controller.kind, "sound": bool(controller.sound)}
+        ctrl_roots, ctrl = controller_parts(controller, _CONTROLLER)
+        all_roots.update(ctrl_roots)
     payload = {"game": kind, "state_roots": list(roots), "trace": trace,
                "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl,
                "predecessor": dict(predecessor or {}), "config": dict(config or {})}
     write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
 
 
+_CONTROLLER = "controller:"
+"""The prefix of the controller's roots in a game checkpoint."""
+
+
 def load_game_checkpoint(path: str | os.PathLike, mgr: Manager | None = None) -> GameCheckpoint:
     """Read a game checkpoint (into `mgr`, or a fresh manager)."""
-    from redax.controller import MemorylessController
-
     mgr, b = read_bundle(path, mgr, kind=GAME_KIND)
     p = b.payload
     try:
         roots = {k: b.roots[f"state:{k}"] for k in p["state_roots"]}
-        controller = None
         c = p.get("controller")
-        if c is not None:
-            levels = [b.roots[f"controller:level_{k}"] for k in range(int(c["levels"]))]
-            controller = MemorylessController(
-                mgr, {x: b.variables[x] for x in c["states"]},
-                {u: b.variables[u] for u in c["controls"]}, c["prec"],
-                b.roots["controller:allowed"], levels, c["kind"], c["sound"])
+        controller = None if c is None else controller_from(mgr, b, c, _CONTROLLER)
         return GameCheckpoint(p["game"], b.roots["z"], roots, list(p["trace"]),
                               bool(p["fixed_point"]), controller, p)
     except KeyError as exc:
@@ -165,7 +176,7 @@ class SamplingCheckpoint:
     """Finished sampling tasks, saved to `checkpoint.path` (an `.npz` file) every `every`
     tasks or `seconds` seconds and on `flush`; earlier results are read at construction."""
 
-    def __init__(self, checkpoint: Checkpoint | str | os.PathLike) -> None:
+    def __init__(self, checkpoint: CheckpointLike) -> None:
         self.checkpoint = as_checkpoint(checkpoint)
         self.results: dict[str, tuple[np.ndarray, ...]] = {}
         self._unsaved, self._last, self._cost = 0, time.monotonic(), 0.0

@@ -13,8 +13,12 @@ Cell i of a cover by m cells is bounded by the faces `f(i) = min(lb + i ((ub - l
 in the closed box of its own cell exactly. `index(v)` is the last cell with `f(i) <= v`, i.e. cells
 are half-open `[f(i), f(i + 1))`, the last one closed on non-periodic spaces: a point lies in
 exactly one cell and `index` is monotone in the point. Boxes become sets of cells by one of three
-rules (`box2bdd`): the cells holding a point of the box, the cells whose closed box meets it
+rules (`box_bdd`): the cells holding a point of the box, the cells whose closed box meets it
 (avoided sets), or the cells inside it.
+
+Methods are named by what they map: `bits_of_point`, `index_of_bits`, `box_of_bits`, `box_bdd`,
+`code_of_index`, `index_of_code`. The abbreviations of earlier releases (`pt2bv`, `bv2index`,
+`bv2box`, `box2bdd`) remain as aliases.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from typing import ClassVar
 import numpy as np
 
 from redax.bdd import Manager, Node
-from redax.bitvec import from_bits, gray, interval_bdd, to_bits, ungray
+from redax.bitvec import IntervalBDDs, code_bdd, from_bits, gray, to_bits, ungray
 from redax.errors import OutOfDomainError, PrecisionError, SpaceError
 
 Box = tuple[float, float]
@@ -73,6 +77,22 @@ class Space(ABC):
               ) -> np.ndarray:
         """Element index of each value; `OutOfDomainError` naming `name` outside the space."""
 
+    @abstractmethod
+    def contains(self, values: np.ndarray | float) -> np.ndarray:
+        """Whether each value lies in the space (where `index` does not raise)."""
+
+    def quantize(self, values: np.ndarray | float, nbits: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """`(index(v), contains(v))` of each value, without raising: index 0 outside the space.
+
+        The one quantizer of points: the abstraction's sets (`box_bdd`, `cell_bounds`) and the
+        policies that refine a controller (`controllers.ControllerPolicy`) use this formula."""
+        n = self.resolve_bits(nbits)
+        v = np.asarray(values, dtype=float)
+        inside = self.contains(v)
+        anchor = self.cell_bounds(np.int64(0), n)[0]  # a value of the first cell
+        return np.where(inside, self.index(np.where(inside, v, anchor), n), 0), inside
+
     def _code_of_index(self, idx: np.ndarray, nbits: int) -> np.ndarray:
         return idx
 
@@ -84,19 +104,25 @@ class Space(ABC):
         n = self.resolve_bits(nbits)
         return self._code_of_index(np.asarray(idx, dtype=np.int64), n)
 
+    def index_of_code(self, code: np.ndarray | int, nbits: int | None = None) -> np.ndarray:
+        """The element index of each code (inverse of `code_of_index`; an unused code of a
+        fixed space gives an index outside 0..ncells-1)."""
+        n = self.resolve_bits(nbits)
+        return self._index_of_code(np.asarray(code, dtype=np.int64), n)
+
     def codes(self, values: np.ndarray | float, nbits: int | None = None, name: str = "value"
               ) -> np.ndarray:
         """The code (bit-vector as an integer) of each value."""
         n = self.resolve_bits(nbits)
         return self._code_of_index(self.index(values, n, name), n)
 
-    def pt2bv(self, value: float, nbits: int | None = None, name: str = "value"
+    def bits_of_point(self, value: float, nbits: int | None = None, name: str = "value"
               ) -> tuple[bool, ...]:
         """The bit-vector of the cell (or point) that contains `value`."""
         n = self.resolve_bits(nbits)
         return tuple(bool(b) for b in to_bits(self.codes(value, n, name), n).reshape(-1))
 
-    def bv2index(self, bv: tuple[bool, ...] | list[bool]) -> int:
+    def index_of_bits(self, bv: tuple[bool, ...] | list[bool]) -> int:
         """Index of the element named by a full-precision bit-vector."""
         n = len(bv)
         idx = int(self._index_of_code(np.int64(from_bits(bv) if n else 0), n))
@@ -105,7 +131,7 @@ class Space(ABC):
         return idx
 
     @abstractmethod
-    def bv2box(self, bv: tuple[bool, ...] | list[bool]) -> Box:
+    def box_of_bits(self, bv: tuple[bool, ...] | list[bool]) -> Box:
         """The box (interval) named by a bit-vector."""
 
     @abstractmethod
@@ -120,13 +146,25 @@ class Space(ABC):
         """The element indices whose cells lie inside a box (`inner`), whose closed boxes meet
         it (`closed`), or that hold one of its points (neither: half-open cells)."""
 
-    def _ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]]) -> Node:
+    def intervals(self, mgr: Manager, bits: list[str]) -> IntervalBDDs:
+        """The memo of code intervals over `bits` in this space's code (`ranges_bdd` uses it)."""
+        return IntervalBDDs(mgr, bits, use_gray=self.periodic)
+
+    def _code_ranges(self, ranges: list[tuple[int, int]], nbits: int) -> list[tuple[int, int]]:
+        """Index ranges as ranges of the positions that `intervals` encodes."""
+        return ranges
+
+    def ranges_bdd(self, mgr: Manager, bits: list[str], ranges: list[tuple[int, int]],
+                   intervals: IntervalBDDs | None = None) -> Node:
+        """BDD over `bits` of the elements with indices in the `ranges` (inclusive); pass the
+        same `intervals(mgr, bits)` to many calls to share their sub-interval BDDs."""
+        memo = self.intervals(mgr, bits) if intervals is None else intervals
         out = mgr.false
-        for lo, hi in ranges:
-            out |= interval_bdd(mgr, bits, lo, hi, use_gray=self.periodic)
+        for lo, hi in self._code_ranges(ranges, len(bits)):
+            out |= memo(lo, hi)
         return out
 
-    def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
+    def box_bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
                 inner: bool = False, clip: bool = False, closed: bool = False) -> Node:
         """BDD over `name`'s bits of the cells of the closed box `box`, by one of three rules:
 
@@ -141,7 +179,26 @@ class Space(ABC):
         """
         n = self.resolve_bits(nbits)
         ranges = self.index_ranges((float(box[0]), float(box[1])), n, inner, clip, name, closed)
-        return self._ranges_bdd(mgr, mgr.bits(name, n), ranges)
+        return self.ranges_bdd(mgr, mgr.bits(name, n), ranges)
+
+    # -- the earlier, abbreviated names (kept for code written against them) ------------------
+    def pt2bv(self, value: float, nbits: int | None = None, name: str = "value"
+              ) -> tuple[bool, ...]:
+        """Alias of `bits_of_point`."""
+        return self.bits_of_point(value, nbits, name)
+
+    def bv2index(self, bv: tuple[bool, ...] | list[bool]) -> int:
+        """Alias of `index_of_bits`."""
+        return self.index_of_bits(bv)
+
+    def bv2box(self, bv: tuple[bool, ...] | list[bool]) -> Box:
+        """Alias of `box_of_bits`."""
+        return self.box_of_bits(bv)
+
+    def box2bdd(self, mgr: Manager, name: str, box: Box, nbits: int | None = None,
+                inner: bool = False, clip: bool = False, closed: bool = False) -> Node:
+        """Alias of `box_bdd`."""
+        return self.box_bdd(mgr, name, box, nbits, inner, clip, closed)
 
     def space_bdd(self, mgr: Manager, name: str, nbits: int | None = None) -> Node:
         """BDD of every valid code of `name` at a precision (unused codes excluded)."""
@@ -149,14 +206,12 @@ class Space(ABC):
         m = self.ncells(n)
         if m == 1 << n:
             return mgr.true
-        return self._ranges_bdd(mgr, mgr.bits(name, n), [(0, m - 1)])
+        return self.ranges_bdd(mgr, mgr.bits(name, n), [(0, m - 1)])
 
     def point_bdd(self, mgr: Manager, name: str, value: float, nbits: int | None = None) -> Node:
         """BDD of the one cell containing `value`."""
         n = self.resolve_bits(nbits)
-        code = int(self.codes(value, n, name).reshape(-1)[0])
-        bits = mgr.bits(name, n)
-        return mgr.cube({b: bool((code >> (n - 1 - k)) & 1) for k, b in enumerate(bits)})
+        return code_bdd(mgr, mgr.bits(name, n), int(self.codes(value, n, name).reshape(-1)[0]))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -217,11 +272,16 @@ class _Interval(Space):
         w = np.where(w >= self.ub, np.nextafter(self.ub, self.lb), w)
         return np.where(inside, v, w)
 
+    def contains(self, values):
+        """Finite values, inside [lb, ub] unless the cover is periodic (which wraps them)."""
+        v = np.asarray(values, dtype=float)
+        return np.isfinite(v) & (self.periodic | ((v >= self.lb) & (v <= self.ub)))
+
     def _check_values(self, v: np.ndarray, name: str) -> None:
         if not np.all(np.isfinite(v)):
             raise OutOfDomainError(f"{name} = {v[~np.isfinite(v)][:3].tolist()} is not finite")
         if not self.periodic:
-            bad = (v < self.lb) | (v > self.ub)
+            bad = ~self.contains(v)
             if np.any(bad):
                 raise OutOfDomainError(
                     f"{name} = {v[bad][:3].tolist()} lies outside [{self.lb}, {self.ub}]"
@@ -244,8 +304,8 @@ class _Interval(Space):
         i = np.asarray(idx, dtype=np.int64)
         return self.faces(i, m), self.faces(i + 1, m)
 
-    def bv2box(self, bv):
-        lo, hi = self.cell_bounds(self.bv2index(bv), len(bv))
+    def box_of_bits(self, bv):
+        lo, hi = self.cell_bounds(self.index_of_bits(bv), len(bv))
         return float(lo), float(hi)
 
     def _first_face(self, a: float, m: int) -> int:
@@ -371,27 +431,25 @@ class FixedCover(_Interval):
         inner_gap = (j >= half) & (j < half + shift)
         return np.where(j < half, j, np.where(inner_gap, self.bins + j, j - shift))
 
-    def _ranges_bdd(self, mgr, bits, ranges):
+    def _code_ranges(self, ranges, nbits):
+        """Periodic: cells from bins/2 on sit `_shift` positions further in the Gray cycle."""
         if not self.periodic:
-            return super()._ranges_bdd(mgr, bits, ranges)
-        half, shift = self.bins // 2, self._shift(len(bits))
+            return ranges
+        half, shift = self.bins // 2, self._shift(nbits)
         pieces: list[tuple[int, int]] = []
         for lo, hi in ranges:
             if lo < half:
                 pieces.append((lo, min(hi, half - 1)))
             if hi >= half:
                 pieces.append((max(lo, half) + shift, hi + shift))
-        out = mgr.false
-        for lo, hi in pieces:
-            out |= interval_bdd(mgr, bits, lo, hi, use_gray=True)
-        return out
+        return pieces
 
-    def bv2box(self, bv):
+    def box_of_bits(self, bv):
         if len(bv) != self.num_bits:
             raise PrecisionError(
                 f"{self!r} names cells with exactly {self.num_bits} bits, got {len(bv)}"
             )
-        return super().bv2box(bv)
+        return super().box_of_bits(bv)
 
 
 @dataclass(frozen=True)
@@ -437,11 +495,16 @@ class EmbeddedGrid(Space):
     def _tol(self) -> float:
         return 1e-9 * max(abs(self.lb), abs(self.ub), self.step, 1.0)
 
+    def contains(self, values):
+        """Finite values within a tolerance of [lb, ub] (they round to the nearest point)."""
+        v = np.asarray(values, dtype=float)
+        tol = self._tol()
+        return np.isfinite(v) & (v >= self.lb - tol) & (v <= self.ub + tol)
+
     def index(self, values, nbits=None, name="value"):
         self.resolve_bits(nbits)
         v = np.asarray(values, dtype=float)
-        tol = self._tol()
-        bad = ~np.isfinite(v) | (v < self.lb - tol) | (v > self.ub + tol)
+        bad = ~self.contains(v)
         if np.any(bad):
             raise OutOfDomainError(
                 f"{name} = {v[bad][:3].tolist()} lies outside the grid [{self.lb}, {self.ub}]"
@@ -454,8 +517,8 @@ class EmbeddedGrid(Space):
         p = self.point(idx)
         return p, p
 
-    def bv2box(self, bv):
-        p = float(self.point(self.bv2index(bv)))
+    def box_of_bits(self, bv):
+        p = float(self.point(self.index_of_bits(bv)))
         return p, p
 
     def index_ranges(self, box, nbits, inner, clip, name, closed=False):
@@ -496,10 +559,15 @@ class DiscreteSet(Space):
     def points(self) -> np.ndarray:
         return np.arange(self.n, dtype=float)
 
+    def contains(self, values):
+        """The integers 0..n-1 (as floats or ints)."""
+        v = np.asarray(values, dtype=float)
+        return np.isfinite(v) & (v == np.round(v)) & (v >= 0) & (v <= self.n - 1)
+
     def index(self, values, nbits=None, name="value"):
         self.resolve_bits(nbits)
         v = np.asarray(values, dtype=float)
-        bad = ~np.isfinite(v) | (v != np.round(v)) | (v < 0) | (v > self.n - 1)
+        bad = ~self.contains(v)
         if np.any(bad):
             raise OutOfDomainError(
                 f"{name} = {v[bad][:3].tolist()} is not an integer in 0..{self.n - 1}"
@@ -510,8 +578,8 @@ class DiscreteSet(Space):
         p = np.asarray(idx, dtype=float)
         return p, p
 
-    def bv2box(self, bv):
-        k = float(self.bv2index(bv))
+    def box_of_bits(self, bv):
+        k = float(self.index_of_bits(bv))
         return k, k
 
     def index_ranges(self, box, nbits, inner, clip, name, closed=False):
