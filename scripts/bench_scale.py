@@ -30,13 +30,12 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from envs import LanderSimulator, paper_to_action  # noqa: E402
-from redax.abstraction import build, sample  # noqa: E402
-from redax.distbuild import build_in_workers  # noqa: E402
-from redax.lander import lander_empirical, lander_problem  # noqa: E402
-from redax.parallel import LocalPool, open_executor, run_tasks  # noqa: E402
-from redax.samplers import ShiftedGrids  # noqa: E402
+from envs import LanderSimulator, paper_to_action
+from redax.abstraction import build, sample
+from redax.distbuild import build_in_workers
+from redax.lander import lander_empirical, lander_problem
+from redax.parallel import LocalPool, open_executor, run_tasks
+from redax.samplers import ShiftedGrids
 
 
 def _tiny(shared: object, k: int) -> np.ndarray:

@@ -106,9 +106,10 @@ def test_binary_files_as_controller_or_resume_name_the_file(tmp_path, content):
 
 
 @pytest.mark.parametrize(("change", "says"), [
-    ({"env_id": "nowhere/Nothing-v0"}, "'nowhere/Nothing-v0', which is not registered"),
-    ({"system": "lunar_lander"}, "its controls are ['v', 'omega'], not ['u1', 'u2']"),
-    ({"system": "boat"}, "unknown system 'boat'"),
+    ({"env_id": "nowhere/Nothing-v0"}, "'nowhere/Nothing-v0' is not registered"),
+    ({"actions": None}, "does not say its actions"),
+    ({"actions": [{"input": {"v": 0.25, "omega": 0.0}, "action": [0.25, 0.0], "cost": None}]},
+     "its action table has no row for the inputs"),
 ])
 def test_a_controller_that_is_not_what_it_claims_is_refused(tmp_path, controller_file, change,
                                                             says):

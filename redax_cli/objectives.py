@@ -17,8 +17,6 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from common import Stopwatch
-from outdir import OutputFolder  # noqa: E402
 
 import envs
 from controllers import AutomatonPolicy, plot_automaton_runs, run_automaton
@@ -31,6 +29,8 @@ from redax.pipeline import abstract_problem, predecessor
 from redax.plot import plot_trace
 from redax.product import declare_automaton, obstacle
 from redax.samplers import Exhaustive
+from redax_cli.outdir import OutputFolder
+from redax_cli.run import Stopwatch
 
 Box2 = tuple[tuple[float, float], tuple[float, float]]
 

@@ -1,0 +1,117 @@
+"""Load a saved controller and roll it out in the environment it was synthesized for.
+
+Any controller file whose metadata names a registered environment (`env_id`, with its options
+`env_kwargs` and the controller `period`) and an action table (`actions`, see
+`redax_cli.closed_loop`) replays, as `redax dubins` and `redax lander` write them; its idle
+controls, where it names them, are the fallback outside the winning set. This program
+rebuilds the policy, runs --episodes closed-loop episodes from random winning states (or,
+with --from-reset, from the environment's own reset(seed=i) distribution, the policy falling
+back outside its winning set), prints the report (and the from_reset block as JSON), and with
+--gif writes the first --gif-episodes episodes as an animated GIF captioned with the episode,
+the step and how the episode ended.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from controllers import ControllerPolicy, validate, validate_from_reset
+from redax.errors import PersistError
+from redax.persist import load_controller
+from redax_cli.closed_loop import make_env, policy_for, reached_by, table_maps
+from redax_cli.flags import new_file, whole
+from redax_cli.summary import closed_loop_summary, from_reset_summary
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("controller", help="a controller file (controller.redax)")
+    p.add_argument("--episodes", type=whole(1), default=20,
+                   help="closed-loop episodes from random winning states (default: 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the initial states (default: 0)")
+    p.add_argument("--from-reset", action="store_true",
+                   help="start from env.reset(seed=seed + i) instead of winning states")
+    p.add_argument("--gif", default=None, type=new_file,
+                   help="write the first episodes to this GIF file (its folder must exist)")
+    p.add_argument("--gif-episodes", type=whole(1), default=3,
+                   help="how many episodes the GIF shows (default: 3)")
+    p.add_argument("--fps", type=whole(1), default=10,
+                   help="GIF frames per second (default: 10)")
+    return p.parse_args(argv)
+
+
+def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: list[dict],
+              max_steps: int, fps: int) -> int:
+    """Render episodes frame by frame into one GIF, each frame captioned with the episode, the
+    controller step and, at its end, the termination reason. `starts`: `reset` keyword
+    arguments per episode. Returns the frame count."""
+    from PIL import Image, ImageDraw
+
+    env = make_env(meta["env_id"], meta.get("env_kwargs", {}), render_mode="rgb_array")
+    period = int(meta.get("period", 1))
+    images = []
+
+    def frame(episode: int, step: int, reason: str | None) -> None:
+        image = Image.fromarray(env.render())
+        caption = f"episode {episode}  step {step}" + (f"  {reason}" if reason else "")
+        ImageDraw.Draw(image).text((8, 8), caption, fill=(255, 255, 255))
+        images.append(image)
+
+    for episode, kwargs in enumerate(starts):
+        obs, _ = env.reset(**kwargs)
+        frame(episode, 0, None)
+        for step in range(1, max_steps + 1):
+            action = policy(obs)
+            for _ in range(period):
+                obs, _, terminated, truncated, info = env.step(action)
+                if terminated or truncated:
+                    break
+            end = terminated or truncated
+            reason = (info.get("reason") or ("truncated" if truncated else None)) if end else None
+            frame(episode, step, reason)
+            if end:
+                images.extend([images[-1]] * fps)  # hold the last frame for a second
+                break
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
+                   loop=0)
+    env.close()
+    return len(images)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    controller = load_controller(args.controller)
+    meta = controller.meta
+    for key in ("env_id", "actions"):
+        if not meta.get(key):
+            raise PersistError(f"{args.controller!r} does not say its {key}: a replayable "
+                               "controller file names its registered environment (env_id) and "
+                               "its action table (actions), as `redax dubins` and `redax "
+                               "lander` write them")
+    try:
+        env = make_env(meta["env_id"], meta.get("env_kwargs", {}), int(meta.get("period", 1)))
+    except PersistError as exc:
+        raise PersistError(f"{args.controller!r}: {exc}") from None
+    action_of, cost = table_maps(args.controller, controller, meta["actions"])
+    idle = meta.get("idle") or None
+    policy = policy_for(controller, env, action_of, idle, cost)
+    steps = int(meta.get("game_steps", 100)) + 1
+    if args.from_reset:
+        report = validate_from_reset(env, policy, episodes=args.episodes, seed=args.seed)
+        starts = [{"seed": args.seed + k} for k in range(args.gif_episodes)]
+        steps = 1000
+        print(json.dumps({"from_reset": from_reset_summary(report)}, indent=1))
+    else:
+        report = validate(env, policy, episodes=args.episodes, seed=args.seed,
+                          winning=controller, max_steps=None if idle else steps,
+                          reached=reached_by(meta.get("reached_info")))
+        starts = [{"options": {"state": s}} for s in report.initial_states[: args.gif_episodes]]
+    print(report.summary())
+    if args.gif:
+        n = write_gif(args.gif, meta, policy, starts, steps, args.fps)
+        print(f"wrote {n} frames to {args.gif}")
+    cl = closed_loop_summary(report)
+    return 0 if cl["all_met_spec"] or meta.get("abstraction", {}).get("sound") is False else 1
+
