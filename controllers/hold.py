@@ -20,13 +20,14 @@ import numpy as np
 from redax import ControllerError
 
 
-class HoldAction(gym.Wrapper):
+class HoldAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Repeat every action for `period` steps of the wrapped environment (see the module)."""
 
     def __init__(self, env: gym.Env, period: int) -> None:
         if isinstance(period, bool) or not isinstance(period, int | np.integer) or period < 1:
             raise ControllerError(f"period must be a positive integer, got {period!r}")
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, period=int(period))
+        gym.Wrapper.__init__(self, env)
         self.period = int(period)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:

@@ -19,11 +19,24 @@ Choices among `allowed(c)`:
 
 Lookups go through dense tables over the grid when it has at most `max_cells` cells (vectorized
 for batches), otherwise through the BDDs, with the result cached per cell.
+
+Actions: `action_map(u)` for each input, checked against `action_space` when one is given. An
+environment that acts in other units than the controls declares its map as
+`env.unwrapped.action_of_controls({u: value}) -> action`; `ControllerPolicy.for_env(c, env)`
+uses it and the environment's action space.
+
+Pickling (for `SubprocVecEnv` with spawn or forkserver, or `multiprocessing`): a policy ships
+its dense tables, and `controller` is None in the copy (the tables decide); a policy on BDD
+lookups ships its controller as a saved bundle, loaded into a fresh manager by the copy. The
+CUDD manager itself never crosses a process. `obs_map` and `choice` callables must pickle
+(module-level functions; `cloudpickle`, which SB3 uses, also takes closures).
 """
 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -31,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError
+from redax.persist import load_controller, save_controller
 from redax.spaces import DynamicCover, FixedCover
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
@@ -81,8 +95,9 @@ class ControllerPolicy:
                                   f"got {choice!r}")
         if not controller.levels:
             raise ControllerError("the controller has no winning states")
-        self.controller = controller
+        self.controller: MemorylessController | None = controller
         self.state_names = list(controller.states)
+        self.control_names = list(controller.controls)
         self.shape = controller.shape
         self.choice = choice
         self.on_outside = on_outside
@@ -105,12 +120,20 @@ class ControllerPolicy:
             self._build_tables(max_cells)
         self.last_info: dict[str, Any] = {}
 
+    @classmethod
+    def for_env(cls, controller: MemorylessController, env: Any, obs_map: ObsMap = None,
+                **options: Any) -> ControllerPolicy:
+        """The policy for `env`: its action space, and the map it declares from controls to
+        its actions (`env.unwrapped.action_of_controls`; the control values themselves where
+        it declares none). `options` are the constructor's keyword options."""
+        declared = getattr(env.unwrapped, "action_of_controls", None)
+        return cls(controller, obs_map, declared, action_space=env.action_space, **options)
+
     # ------------------------------------------------------------------ set-up
     def _map_actions(self, action_map: ActionMap, action_space: Any) -> np.ndarray:
-        names = list(self.controller.controls)
         rows = []
         for u in self.inputs:
-            a = np.array([u[n] for n in names], dtype=float) if action_map is None \
+            a = np.array([u[n] for n in self.control_names], dtype=float) if action_map is None \
                 else np.asarray(action_map(dict(u)), dtype=float)
             rows.append(a.reshape(-1))
         if len({r.shape for r in rows}) != 1:
@@ -118,9 +141,17 @@ class ControllerPolicy:
         actions = np.stack(rows)
         if action_space is not None:
             for u, a in zip(self.inputs, actions, strict=True):
-                if not action_space.contains(a.astype(action_space.dtype)):
-                    raise ControllerError(f"action_map({u}) = {a.tolist()} is not in the action "
-                                          f"space {action_space}")
+                if action_space.contains(a.astype(action_space.dtype)):
+                    continue
+                if action_map is None:
+                    raise ControllerError(
+                        f"the control values {u} = {a.tolist()} are not in the action space "
+                        f"{action_space}: the environment's actions are not its controls. Use "
+                        "ControllerPolicy.for_env(controller, env), which applies the map the "
+                        "environment declares (env.unwrapped.action_of_controls), or give "
+                        "action_map={u: value} -> action")
+                raise ControllerError(f"action_map({u}) = {a.tolist()} is not in the action "
+                                      f"space {action_space}")
             if action_space.dtype is not None:
                 actions = actions.astype(action_space.dtype)
         actions.setflags(write=False)
@@ -129,15 +160,9 @@ class ControllerPolicy:
     def _resolve_obs_map(self, obs_map: ObsMap) -> Callable[[np.ndarray], np.ndarray]:
         n = len(self.state_names)
         if obs_map is None:
-            def identity(obs: np.ndarray) -> np.ndarray:
-                if obs.shape[1] != n:
-                    raise ControllerError(f"observations have {obs.shape[1]} entries but the "
-                                          f"controller has {n} states {self.state_names}; give "
-                                          "an obs_map")
-                return obs
-            return identity
+            return _Columns(self.state_names, None)
         if callable(obs_map):
-            return lambda obs: np.asarray(obs_map(obs), dtype=float).reshape(len(obs), n)
+            return _Mapped(obs_map, n)
         if isinstance(obs_map, Mapping):
             missing = [x for x in self.state_names if x not in obs_map]
             if missing:
@@ -147,11 +172,10 @@ class ControllerPolicy:
             cols = [int(i) for i in obs_map]
             if len(cols) != n:
                 raise ControllerError(f"obs_map lists {len(cols)} indices for {n} states")
-        idx = np.array(cols)
-        return lambda obs: obs[:, idx]
+        return _Columns(self.state_names, np.array(cols))
 
     def _key(self, u: Mapping[str, Any]) -> tuple:
-        return tuple(u[n] for n in self.controller.controls)
+        return tuple(u[n] for n in self.control_names)
 
     def _build_tables(self, max_cells: int) -> None:
         c = self.controller
@@ -352,10 +376,69 @@ class ControllerPolicy:
         entry = self._entry(flat)
         return self._allowed_of(flat, entry) if entry[0] >= 0 else np.zeros(0, dtype=np.int64)
 
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """The policy without its CUDD manager: the dense tables, or the controller as a
+        saved bundle (bytes) when lookups go through the BDDs."""
+        state = dict(self.__dict__)
+        state["controller"] = None
+        state["_bundle"] = None if self.dense else _bundle_of(self.controller)
+        state["_cache"] = {}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        bundle = state.pop("_bundle")
+        self.__dict__.update(state)
+        if bundle is not None:
+            self.controller = _controller_of(bundle)
+
     def __repr__(self) -> str:
         mode = "dense" if self.dense else "bdd"
         return (f"ControllerPolicy(states={self.state_names}, inputs={len(self.inputs)}, "
                 f"choice={self.choice!r}, lookup={mode!r}, on_outside={self.on_outside!r})")
+
+
+class _Columns:
+    """The observation map picking columns `idx` (None: all, in state order) of a batch."""
+
+    def __init__(self, names: list[str], idx: np.ndarray | None) -> None:
+        self.names, self.idx = list(names), idx
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self.idx is not None:
+            return obs[:, self.idx]
+        if obs.shape[1] != len(self.names):
+            raise ControllerError(f"observations have {obs.shape[1]} entries but the controller "
+                                  f"has {len(self.names)} states {self.names}; give an obs_map")
+        return obs
+
+
+class _Mapped:
+    """A user's observation map, its result as an `(N, n)` float batch."""
+
+    def __init__(self, fn: Callable[[np.ndarray], np.ndarray], n: int) -> None:
+        self.fn, self.n = fn, n
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(self.fn(obs), dtype=float).reshape(len(obs), self.n)
+
+
+def _bundle_of(controller: MemorylessController) -> bytes:
+    """The saved bundle of a controller, as bytes (`redax.persist.save_controller`)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "controller.redax")
+        save_controller(path, controller, **getattr(controller, "meta", {}))
+        with open(path, "rb") as fh:
+            return fh.read()
+
+
+def _controller_of(bundle: bytes) -> MemorylessController:
+    """The controller of a saved bundle, in a fresh manager."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "controller.redax")
+        with open(path, "wb") as fh:
+            fh.write(bundle)
+        return load_controller(path)
 
 
 class _Axis:

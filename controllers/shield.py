@@ -1,15 +1,22 @@
 """A shield: any agent acts, the controller vetoes.
 
-In the current cell `c` the shield lets an agent's action `a` through when it is one of the
-allowed actions `A(c) = {action_map(u) : u in allowed(c)}`, and otherwise applies the allowed
-action nearest to it in the action space scaled by its bounds:
+The controller's inputs are a few control values with actions `action_map(u)`. An agent's action
+`a` stands for its nearest control value, in the action space scaled by its bounds:
 
-    applied = argmin_{b in A(c)} sum_i ((b_i - a_i) / (high_i - low_i))^2.
+    near(a) = argmin_u sum_i ((action_map(u)_i - a_i) / (high_i - low_i))^2.
+
+In the current cell `c` the action is allowed when `near(a)` is in `allowed(c)`; the shield then
+does not intervene. Otherwise it intervenes and applies the allowed action nearest to `a` (same
+distance). With `snap=True` (the default) an allowed action is applied as the exact action of
+its control value, the input the abstraction was built for; with `snap=False` it passes
+unchanged (the guarantee then holds only as far as the abstraction covers actions near the
+control values). An intervention is counted only when the control value changes.
 
 For a safety controller the applied action keeps the state in the invariant set Z (every allowed
 input robustly leads into Z), so a run started in Z never leaves it, whatever the agent does.
-Each step's `info["shield"]` says `intervened`, `proposed`, `applied` and `outside` (the state
-was outside the winning set or the domain: nothing is allowed there, the action passes through
+Each step's `info["shield"]` says `intervened`, `proposed`, `applied`, `snapped` (the applied
+action differs from the proposed one without an intervention) and `outside` (the state was
+outside the winning set or the domain: nothing is allowed there, the action passes through
 unless `on_outside="raise"`). `interventions` counts them in the episode, `total_interventions`
 over the wrapper's life.
 
@@ -19,6 +26,9 @@ at the current cell and automaton state.
 
 `discrete=True` exposes `Discrete(len(policy.inputs))` instead: the agent picks an input by
 index (an RL-friendly action space), replaced by the nearest allowed one when not allowed.
+
+The shield is a `gymnasium.Wrapper` with `RecordConstructorArgs` (its recorded `controller` is
+the ready policy), so `check_env` and `env.spec` take it, and it pickles with its policy.
 """
 
 from __future__ import annotations
@@ -34,19 +44,19 @@ from redax import ControllerError, MemorylessController
 from redax.memory import AutomatonController
 
 
-class ControllerShield(gym.Wrapper):
+class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Wrap `env` so that only actions the controller allows reach it (see the module).
 
     `controller` is a `MemorylessController` (with `obs_map` / `action_map` as for
-    `ControllerPolicy`) or a ready `ControllerPolicy`. `tol` is the scaled distance below which
-    a proposed action counts as the allowed one (it is then applied exactly).
+    `ControllerPolicy`) or a ready `ControllerPolicy`. `snap`: apply an allowed action as its
+    control value's exact action (True) or unchanged (False).
     """
 
     def __init__(self, env: gym.Env, controller: MemorylessController | ControllerPolicy
                  | AutomatonController | AutomatonPolicy,
                  obs_map: ObsMap = None, action_map: ActionMap = None, *,
-                 discrete: bool = False, on_outside: str = "pass", tol: float = 1e-9) -> None:
-        super().__init__(env)
+                 discrete: bool = False, on_outside: str = "pass", snap: bool = True) -> None:
+        gym.Wrapper.__init__(self, env)
         if on_outside not in ("pass", "raise"):
             raise ControllerError(f"on_outside must be 'pass' or 'raise', got {on_outside!r}")
         if isinstance(controller, ControllerPolicy | AutomatonPolicy):
@@ -57,8 +67,10 @@ class ControllerShield(gym.Wrapper):
         else:
             self.policy = ControllerPolicy(controller, obs_map, action_map, choice="first",
                                            action_space=env.action_space)
+        gym.utils.RecordConstructorArgs.__init__(self, controller=self.policy, discrete=discrete,
+                                                 on_outside=on_outside, snap=snap)
         self.on_outside = on_outside
-        self.tol = float(tol)
+        self.snap = bool(snap)
         self.discrete = bool(discrete)
         box = env.action_space
         if not isinstance(box, gym.spaces.Box):
@@ -106,14 +118,23 @@ class ControllerShield(gym.Wrapper):
                                       "set: the shield allows no action there")
             applied = target.copy()
             return applied, {"intervened": False, "proposed": proposed, "applied": applied.copy()
-                             if not self.discrete else proposed, "outside": True}
-        d = np.sum(((acts[allowed] - target) / self._scale) ** 2, axis=1)
-        k = int(np.argmin(d))
-        intervened = bool(d[k] > self.tol ** 2)
-        applied = acts[allowed[k]].copy()
-        return applied, {"intervened": intervened, "proposed": proposed,
-                         "applied": int(allowed[k]) if self.discrete else applied.copy(),
+                             if not self.discrete else proposed, "snapped": False,
+                             "outside": True}
+        near = j if self.discrete else self._nearest(acts, target)
+        intervened = near not in allowed
+        if intervened:
+            near = int(allowed[self._nearest(acts[allowed], target)])
+        passes = not (intervened or self.snap or self.discrete)
+        applied = target.copy() if passes else acts[near].copy()
+        return applied, {"intervened": bool(intervened), "proposed": proposed,
+                         "applied": near if self.discrete else applied.copy(),
+                         "snapped": bool(not intervened and not self.discrete
+                                         and not np.array_equal(applied, target)),
                          "outside": False}
+
+    def _nearest(self, candidates: np.ndarray, action: np.ndarray) -> int:
+        """The index of the candidate action nearest to `action` (scaled by the bounds)."""
+        return int(np.argmin(np.sum(((candidates - action) / self._scale) ** 2, axis=1)))
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply the shielded action; `info["shield"]` records the decision."""

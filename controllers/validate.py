@@ -77,10 +77,14 @@ class ValidationReport:
 
 
 def sample_winning(controller: MemorylessController, n: int,
-                   rng: np.random.Generator | int | None = None, min_level: int = 0
+                   rng: np.random.Generator | int | None = None, min_level: int | None = None
                    ) -> np.ndarray:
     """`n` state points `(n, n_states)`, each uniform in a cell drawn uniformly from the
-    winning cells of level >= `min_level` (`W minus B_{min_level - 1}`; see the module)."""
+    winning cells of level >= `min_level` (`W minus B_{min_level - 1}`; see the module). The
+    default is what `validate` uses: 0 for safety controllers, 1 otherwise (the target cells,
+    from which a reach run has nothing left to do, left out)."""
+    if min_level is None:
+        min_level = 0 if controller.kind == "safety" else 1
     rng = np.random.default_rng(rng)
     mgr = controller.mgr
     win = controller.winning & controller.winning_set.valid()

@@ -7,18 +7,22 @@ Discrete-time dynamics, state ``(px, py, theta)``, control ``(v, omega)``, ``L =
     theta+ = wrap(theta + (v / L) sin(omega))      wrap into [-pi, pi)
 
 on the domain ``[-2, 2] x [-2, 2] x [-pi, pi)`` (theta periodic) with ``v in [0, 0.5]`` and
-``omega in [-1.5, 1.5]``. Everything is float64.
+``omega in [-1.5, 1.5]``. The dynamics and the observations are float64; the action boxes are
+float32, as Gymnasium's own environments' are (every control value of the paper, and its
+normalized action, is a float32 number, so nothing is rounded on the way in).
 
 Environment actions are *normalized* (Gymnasium's ``check_env`` advises action boxes inside
 ``[-1, 1]``): ``action = (v / 0.5, omega / 1.5) in [0, 1] x [-1, 1]``. Pass
 ``physical_actions=True`` to act directly in ``(v, omega)`` units (then ``check_env`` prints its
 normalization advice). :meth:`DubinsEnv.action_to_control` and
 :meth:`DubinsEnv.control_to_action` convert; the simulator always takes physical ``(v, omega)``.
+Each environment declares its own map, :meth:`DubinsEnv.action_of_controls` (``{v, omega}`` ->
+this environment's action), which ``controllers.ControllerPolicy.for_env`` reads.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -155,11 +159,10 @@ class DubinsEnv(FrameRendering, gym.Env):
             self._initial_box = _box("initial_state", initial_state, 3)
         self.physical_actions = bool(physical_actions)
         if self.physical_actions:
-            self.action_space = spaces.Box(CONTROL_BOUNDS[:, 0], CONTROL_BOUNDS[:, 1],
-                                           dtype=np.float64)
+            bounds = CONTROL_BOUNDS.astype(np.float32)
         else:
-            self.action_space = spaces.Box(np.array([0.0, -1.0]), np.array([1.0, 1.0]),
-                                           dtype=np.float64)
+            bounds = np.array([[0.0, 1.0], [-1.0, 1.0]], dtype=np.float32)
+        self.action_space = spaces.Box(bounds[:, 0], bounds[:, 1], dtype=np.float32)
         margin = np.array([V_MAX, V_MAX, 0.0])
         self.observation_space = spaces.Box(DOMAIN[:, 0] - margin, DOMAIN[:, 1] + margin,
                                             dtype=np.float64)
@@ -176,6 +179,15 @@ class DubinsEnv(FrameRendering, gym.Env):
     def control_to_action(control: np.ndarray) -> np.ndarray:
         """Physical control ``(v, omega)`` -> normalized action ``(v / 0.5, omega / 1.5)``."""
         return np.asarray(control, dtype=np.float64) / np.array([V_MAX, OMEGA_MAX])
+
+    def action_of_controls(self, controls: Mapping[str, float]) -> np.ndarray:
+        """Controls ``{v, omega}`` -> this environment's action: ``(v, omega)`` with physical
+        actions, ``control_to_action((v, omega))`` otherwise."""
+        missing = [k for k in ("v", "omega") if k not in controls]
+        if missing:
+            raise EnvInputError(f"controls {dict(controls)!r} miss {missing}")
+        control = np.array([controls["v"], controls["omega"]], dtype=np.float64)
+        return control if self.physical_actions else self.control_to_action(control)
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(

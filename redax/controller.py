@@ -76,6 +76,16 @@ class MemorylessController:
                 table[tuple(bool((code >> (n - 1 - k)) & 1) for k in range(n))] = _decode(space, i)
             self._value_of[u] = table
 
+    def __repr__(self) -> str:
+        """The game, the grid, the inputs, the winning share, the basins and the BDD size."""
+        grid = " x ".join(f"{x}:{n}" for x, n in zip(self.states, self.shape, strict=True))
+        total = int(np.prod(self.shape, dtype=object))
+        won = self.mgr.count(self.winning & self.winning_set.valid(), len(self.state_bits))
+        return (f"MemorylessController(kind={self.kind!r}, grid={grid}, controls="
+                f"{list(self.controls)} ({len(self.inputs())} inputs), winning={won:,} of "
+                f"{total:,} cells, levels={len(self.levels)}, "
+                f"nodes={self.mgr.dag_size(self.allowed):,}, sound={self.sound})")
+
     # ------------------------------------------------------------------ sets
     @property
     def winning(self) -> Node:

@@ -40,16 +40,25 @@ def _run_random_agent(shield, episodes: int, steps: int, seed: int) -> tuple[int
     policy = shield.policy
     shield.action_space.seed(seed)
     visited = interventions = 0
+    scale = np.array([0.5, 3.0])
     for ep in range(episodes):
         obs, info = shield.reset(seed=seed + ep)
         assert info["shield"]["winning"]
         for _ in range(steps):
-            allowed = policy.actions[policy.allowed_indices(obs)]
-            obs, _, term, trunc, info = shield.step(shield.action_space.sample())
+            indices = policy.allowed_indices(obs)
+            allowed = policy.actions[indices]
+            proposed = shield.action_space.sample()
+            near = proposed if shield.discrete else int(np.argmin(np.sum(
+                ((policy.actions - proposed) / scale) ** 2, axis=1)))
+            obs, _, term, trunc, info = shield.step(proposed)
             rec = info["shield"]
             applied = policy.actions[rec["applied"]] if shield.discrete else rec["applied"]
             assert not rec["outside"]
             assert any(np.array_equal(applied, a) for a in allowed)
+            # an intervention exactly when the proposed action's control value is not allowed
+            assert rec["intervened"] == (near not in indices)
+            if not rec["intervened"]:
+                np.testing.assert_array_equal(applied, policy.actions[near])
             assert not term and not trunc and info["reason"] is None
             assert policy.is_winning(obs)
             interventions += rec["intervened"]
@@ -64,7 +73,8 @@ def test_shield_keeps_random_continuous_agent_safe(safety):
     total0 = shield.total_interventions
     visited, interventions = _run_random_agent(shield, episodes=15, steps=80, seed=100)
     assert visited == 15 * 80
-    assert interventions == shield.total_interventions - total0 and interventions > 0.9 * visited
+    assert interventions == shield.total_interventions - total0
+    assert 0 < interventions < visited  # the agent's control value is allowed on some steps
 
 
 def test_shield_discrete_agent_and_nearest_replacement(safety):
