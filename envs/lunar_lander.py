@@ -246,6 +246,8 @@ class LunarLanderEnv(FrameRendering, gym.Env):
         self.engine_noise = float(engine_noise)
         self.max_landing_speed = float(max_landing_speed)
         self.rest_tolerance = float(rest_tolerance)
+        # float64, unlike Gymnasium's float32: `paper_to_action`'s lateral action for the power
+        # 0.5 is the float64 just above 0.5, which float32 rounds to 0.5 (side engine off)
         self.action_space = spaces.Box(CONTROL_BOUNDS[:, 0], CONTROL_BOUNDS[:, 1],
                                        dtype=np.float64)
         low = np.minimum(_OBS_BOUNDS[:, 0], self.region[:, 0] - 1.0)
