@@ -52,7 +52,7 @@ def run_automaton(env: Any, policy: AutomatonPolicy, initial_states: np.ndarray 
     drawn from the policy's winning starts) and replay its automaton (see the module)."""
     ctrl = policy.controller
     rng = np.random.default_rng(seed)
-    starts = sample_winning(ctrl, episodes, rng, min_level=0) if initial_states is None else \
+    starts = sample_winning(ctrl, episodes, rng) if initial_states is None else \
         np.atleast_2d(np.asarray(initial_states, dtype=float))
     accepting = np.array([q in ctrl.automaton.accepting for q in ctrl.automaton.states])
     stop = ctrl.automaton.acceptance == "reach"

@@ -13,6 +13,7 @@ a batch in `state` (an `(N,)` int array; None at the start) and resets it to `q_
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from typing import Any
 
@@ -57,6 +58,13 @@ class AutomatonPolicy:
         self.inputs, self.actions = self.policy.inputs, self.policy.actions
         self.memory = controller.initial_memory
         self.last_info: dict[str, Any] = {}
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> AutomatonPolicy:
+        """A copy with its own memory and product policy, sharing the controller."""
+        new = copy.copy(self)
+        new.policy = copy.deepcopy(self.policy, memo)
+        new.last_info = {}
+        return new
 
     # ------------------------------------------------------------------ memory
     def reset(self) -> None:

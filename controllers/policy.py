@@ -34,6 +34,7 @@ CUDD manager itself never crosses a process. `obs_map` and `choice` callables mu
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import tempfile
@@ -385,6 +386,17 @@ class ControllerPolicy:
         state["_bundle"] = None if self.dense else _bundle_of(self.controller)
         state["_cache"] = {}
         return state
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> ControllerPolicy:
+        """A copy with its own random generator and cache, sharing what never changes: the
+        controller, its read-only tables and actions (so Gymnasium's recorded wrapper
+        arguments copy in O(1))."""
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)  # not copy.copy: that pickles (__getstate__)
+        new.rng = copy.deepcopy(self.rng, memo)
+        new._cache = dict(self._cache)
+        new.last_info = {}
+        return new
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         bundle = state.pop("_bundle")

@@ -81,10 +81,11 @@ def sample_winning(controller: MemorylessController, n: int,
                    ) -> np.ndarray:
     """`n` state points `(n, n_states)`, each uniform in a cell drawn uniformly from the
     winning cells of level >= `min_level` (`W minus B_{min_level - 1}`; see the module). The
-    default is what `validate` uses: 0 for safety controllers, 1 otherwise (the target cells,
-    from which a reach run has nothing left to do, left out)."""
+    default is what `validate` uses: 1 for memoryless reach controllers (the target cells, from
+    which a reach run has nothing left to do, left out), 0 otherwise."""
     if min_level is None:
-        min_level = 0 if controller.kind == "safety" else 1
+        reach = isinstance(controller, MemorylessController) and controller.kind != "safety"
+        min_level = 1 if reach else 0
     rng = np.random.default_rng(rng)
     mgr = controller.mgr
     win = controller.winning & controller.winning_set.valid()

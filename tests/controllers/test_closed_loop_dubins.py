@@ -55,7 +55,7 @@ def test_normalized_actions_and_random_choice(dubins):
 
 def test_sample_winning_is_uniform_over_winning_cells(dubins):
     c = dubins.controller
-    pts = sample_winning(c, 400, rng=0)
+    pts = sample_winning(c, 400, rng=0, min_level=0)
     assert all(c.is_winning_point(p) for p in pts)
     levels = np.array([c.level_point(p) for p in pts])
     table = c.level_table()

@@ -4,6 +4,7 @@ sampling default of `validate`, and policies and shields that pickle (spawned pr
 
 from __future__ import annotations
 
+import copy
 import functools
 import multiprocessing
 import pickle
@@ -132,6 +133,17 @@ def test_policies_pickle_without_the_manager(dubins, max_cells):
     if not policy.dense:
         assert copy.controller.mgr is not c.mgr
         assert copy.controller.winning_set.count() == c.winning_set.count()
+
+
+def test_deep_copies_share_the_controller_and_own_their_generator(dubins):
+    policy = ControllerPolicy(dubins.controller, action_map=dubins_action, choice="random",
+                              seed=5, on_outside="fallback", fallback_action=[0.25, 0.0])
+    twin = copy.deepcopy(policy)
+    assert twin.controller is policy.controller and twin.actions is policy.actions
+    points = _points(1000, seed=6)
+    np.testing.assert_array_equal(twin.decide_batch(points)[0], policy.decide_batch(points)[0])
+    twin.decide_batch(points)
+    assert twin.rng.bit_generator.state != policy.rng.bit_generator.state
 
 
 def test_a_policy_decides_the_same_in_a_spawned_process(dubins):
