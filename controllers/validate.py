@@ -22,6 +22,9 @@ from tqdm.auto import tqdm
 
 from redax import ControllerError, MemorylessController, RedaxError
 
+Success = Callable[[np.ndarray, bool, bool, dict[str, Any]], bool]
+"""`success(trajectory, terminated, truncated, info)`: did a run from reset succeed."""
+
 
 @dataclass
 class Failure:
@@ -177,8 +180,8 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
                         episodes: int = 1000, seed: int = 0,
                         winning: MemorylessController | None = None,
                         obs_to_state: Callable[[np.ndarray], np.ndarray] | None = None,
-                        max_steps: int | None = None, progress: bool = False
-                        ) -> ValidationReport:
+                        max_steps: int | None = None, progress: bool = False,
+                        success: Success | None = None) -> ValidationReport:
     """Run `policy` from the environment's own initial-state distribution and report.
 
     Episode i starts from `env.reset(seed=seed + i)` with no options, as a user's rollout
@@ -186,6 +189,9 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     observation) lies in the winning set of `winning` (default: `policy.controller`). A run
     succeeds when the environment terminates it with `info["success"]`; the policy's own
     fallback outside the winning set is part of the policy here and does not end the run.
+    `success(trajectory, terminated, truncated, info)` decides instead, for a task that defines
+    success otherwise (a car that terminates at its flag, a pendulum held upright until the
+    time limit); `trajectory` holds every observation of the run.
     """
     if winning is None:
         winning = getattr(policy, "controller", None)
@@ -206,7 +212,8 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
         report.initial_states[ep] = start
         report.started_winning[ep] = level >= 0
         report.initial_levels[ep] = level
-        _record(report, ep, start, level, _episode(env, policy, obs, cap, strict=False), env)
+        _record(report, ep, start, level, _episode(env, policy, obs, cap, strict=False,
+                                                   success=success), env)
     assert report is not None
     return report
 
@@ -221,13 +228,14 @@ class _Run:
 
 
 def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap: int,
-             strict: bool, reached: Callable[[dict[str, Any]], bool] | None = None) -> _Run:
+             strict: bool, reached: Callable[[dict[str, Any]], bool] | None = None,
+             success: Success | None = None) -> _Run:
     """One closed-loop run from `obs`. `strict`: a fallback decision of the policy before the
     target was reached (level 0, or `reached(info)`) marks the run failed (it left the winning
     set); after that, and without `strict`, only the environment decides."""
     traj, acts = [np.array(obs, dtype=float)], []
     reason: str | None = None
-    success = met = False
+    met = ok = False
     steps = 0
     while steps < cap:
         try:
@@ -247,13 +255,15 @@ def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap
         traj.extend(np.asarray(frames, dtype=float) if frames is not None
                     else [np.array(obs, dtype=float)])
         if terminated or truncated:
-            success = bool(terminated and info.get("success")) and reason is None
+            won = success(np.stack(traj), terminated, truncated, info) if success else \
+                bool(terminated and info.get("success"))
+            ok = bool(won) and reason is None
             if reason is None:
                 reason = str(info.get("reason") or ("truncated" if truncated else "ended"))
             break
     else:
         reason = reason or "max_steps"
-    return _Run(np.stack(traj), acts, steps, reason, success)
+    return _Run(np.stack(traj), acts, steps, reason, ok)
 
 
 def _record(report: ValidationReport, ep: int, start: np.ndarray, level: int, run: _Run,

@@ -182,6 +182,54 @@ def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
 
 
 # ------------------------------------------------------------------------------ sampling
+@dataclass(frozen=True)
+class Signature:
+    """The names, bounds and periodicity of a system without a simulator (`System` less
+    `step`), for over-approximators that never simulate."""
+
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    state_bounds: np.ndarray
+    control_bounds: np.ndarray
+    periodic: tuple[bool, ...]
+
+    @staticmethod
+    def of(spec: InterfaceSpec) -> Signature:
+        """The signature a spec implies: its state inputs (covers) in order, then its
+        `hidden_states`; its control inputs (points) in order, then its `hidden_controls`."""
+        states = [a for a in spec.axes("inputs") if not _is_points(a.space)]
+        names = [spec.source(a.name) for a in states]
+        bounds = [(a.space.lb, a.space.ub) for a in states]
+        periodic = [bool(a.space.periodic) for a in states]
+        for a in spec.axes("outputs"):
+            if spec.source(a.name) not in names and spec.source(a.name) not in spec.hidden_states:
+                raise UnknownVariableError(
+                    f"output {a.name!r} is state {spec.source(a.name)!r}, which the interface "
+                    "neither reads nor bounds in hidden_states: give the system")
+        for name, (lo, hi) in spec.hidden_states.items():
+            names.append(name)
+            bounds.append((lo, hi))
+            periodic.append(False)
+        controls = [a for a in spec.axes("inputs") if _is_points(a.space)]
+        cnames = [spec.source(a.name) for a in controls] + list(spec.hidden_controls)
+        cb = [(float(np.min(a.space.points)), float(np.max(a.space.points))) for a in controls]
+        cb += [(float(min(v)), float(max(v))) for v in spec.hidden_controls.values() if len(v)]
+        return Signature(tuple(names), tuple(cnames), np.array(bounds, dtype=float),
+                         np.array(cb, dtype=float).reshape(-1, 2), tuple(periodic))
+
+
+def _system_of(spec: InterfaceSpec, system: System | None, overapprox: OverApproximator
+               ) -> System:
+    """`system`, or without one the spec's `Signature` (refused for a simulating
+    over-approximator)."""
+    if system is not None:
+        return system
+    if getattr(overapprox, "simulates", False):
+        raise SpaceError(f"{overapprox!r} simulates the system: give the simulator (system=None "
+                         "works only for interval functions and growth bounds)")
+    return Signature.of(spec)
+
+
 def _resolve(spec: InterfaceSpec, system: System) -> dict[str, Any]:
     """Check the spec against the system; where each variable's values come from."""
     states, controls = list(system.state_names), list(system.control_names)
@@ -271,11 +319,14 @@ def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi:
     return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
 
 
-def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
+def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
            overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
            chunk_size: int = 4096, seed: int = 0, progress: bool = False,
            checkpoint: Any = None) -> Samples:
     """Draw the samples of `spec` and over-approximate their successors (no BDD work).
+
+    `system` may be None when `overapprox` never simulates (`SoundBox`, `GrowthBound`): the
+    states are then those of `Signature.of(spec)`, in its order.
 
     Chunks of about `chunk_size` simulated boxes (whole samples, each simulated once per
     combination of the hidden controls it covers) go to the executor, so a spec with hidden
@@ -284,6 +335,7 @@ def sample(spec: InterfaceSpec, system: System, sampler: Sampler,
     path, `redax.checkpoint.Checkpoint` or `SamplingCheckpoint`) keeps finished chunks on disk:
     a rerun with the same file only samples the chunks it lacks, and gives the same samples.
     """
+    system = _system_of(spec, system, overapprox)
     plan = _resolve(spec, system)
     axes = spec.axes("inputs")
     in_lo, in_hi = sampler.ranges(axes)
@@ -404,7 +456,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     return iface
 
 
-def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler,
+def abstract(mgr: Manager, spec: InterfaceSpec, system: System | None, sampler: Sampler,
              overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
              chunk_size: int = 4096, seed: int = 0, check: bool = True,
              method: str = "auto", progress: bool = False, checkpoint: Any = None
@@ -413,7 +465,7 @@ def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler
 
     `meta` of the result records the sampler, the over-approximator, whether it is `sound`, and
     the sample counts. Refining the result with more samples (`|`) only moves it up the
-    refinement order (anytime). `checkpoint`: see `sample`.
+    refinement order (anytime). `checkpoint`, `system=None`: see `sample`.
     """
     s = sample(spec, system, sampler, overapprox, executor=executor, chunk_size=chunk_size,
                seed=seed, progress=progress, checkpoint=checkpoint)

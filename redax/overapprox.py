@@ -7,10 +7,13 @@ are returned unwrapped too (any representative; the output space wraps them).
 
 - `SoundBox(fn)`: a user box function `fn(x: Interval, u) -> Interval`, applied `period` times.
   Sound when `fn` is (build it from `redax.interval`).
-- `GrowthBound(f, L, tau)`: the SCOTS method for `x' = f(x, u)` sampled every `tau`: the centre
-  follows RK4, the radius `r' = L(u) r`, i.e. `r(tau) = exp(L tau) r(0)`. Sound when `L(u)`
-  bounds the Jacobian (`L_ii >= df_i/dx_i`, `L_ij >= |df_i/dx_j|`) on the reached region, up
-  to the RK4 error of the centre.
+- `GrowthBound(f, L, tau, disturbance=w, measurement=z, radius=rho)`: the SCOTS method for
+  `x' = f(x, u) + d`, `|d| <= w`, sampled every `tau`: the centre follows RK4, the radius
+  `r' = L(u) r + w`, i.e. `r(tau) = exp(L tau) r(0) + int_0^tau exp(L s) w ds`, or a user's
+  `rho(r, u)` instead. Sound when `L(u)` bounds the Jacobian (`L_ii >= df_i/dx_i`,
+  `L_ij >= |df_i/dx_j|`) on the reached region, up to the RK4 error of the centre.
+- A measurement error `z` (SoundBox, GrowthBound): the controller sees `y` with `|y - x| <= z`,
+  so each input box is widened by `z` before its successors are bounded.
 - `Empirical(k, margin, relative)`: simulates the corners, the centre and `k` random interior
   points of each box through the black-box simulator in one batch; the bounding box of the
   successors inflated by `margin + relative * spread`. Not sound; labelled "empirical".
@@ -38,20 +41,54 @@ class OverApproximator(Protocol):
                seed: int) -> tuple[np.ndarray, np.ndarray]: ...
 
 
+def check_states(value: Any, n: int, d: int, system: Any, what: str) -> np.ndarray:
+    """`value` as an (n, d) float array, or `SpaceError` naming the state that is NaN (or the
+    shape that is wrong) in the output of `what`."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n, d):
+        raise SpaceError(f"{what} returned shape {arr.shape}, not ({n}, {d}) (N boxes, d states)")
+    bad = np.isnan(arr)
+    if bad.any():
+        names = getattr(system, "state_names", None) or [f"x[{j}]" for j in range(d)]
+        row, col = np.argwhere(bad)[0]
+        raise SpaceError(f"{what} returned NaN for state {names[col]!r} (row {row})")
+    return arr
+
+
+def _measured(lo: np.ndarray, hi: np.ndarray, z: np.ndarray | float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Input boxes widened by the measurement error `z`."""
+    return lo - z, hi + z
+
+
+def _check_error(name: str, value: Any) -> np.ndarray | float:
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise SpaceError(f"the {name} must be finite and >= 0, got {value}")
+    return arr
+
+
 class SoundBox:
     """A user box function `fn(x: Interval (N, d), u: ndarray (N, m)) -> Interval (N, d)` for one
-    simulator step, iterated `period` times (a box of a box is still an enclosure)."""
+    simulator step, iterated `period` times (a box of a box is still an enclosure); input boxes
+    widened by the measurement error `measurement` (scalar or per state) first."""
 
     label = "sound-box"
 
-    def __init__(self, fn: Callable[[Interval, np.ndarray], Interval], sound: bool = True
-                 ) -> None:
+    def __init__(self, fn: Callable[[Interval, np.ndarray], Interval], sound: bool = True,
+                 measurement: float | np.ndarray = 0.0) -> None:
         self.fn, self.sound = fn, bool(sound)
+        self.measurement = _check_error("measurement error", measurement)
 
     def bounds(self, system, lo, hi, u, period, seed):
-        x = Interval(lo, hi)
+        x = Interval(*_measured(lo, hi, self.measurement))
         for _ in range(period):
             x = self.fn(x, u)
+            if not isinstance(x, Interval):
+                raise SpaceError(f"the box function {self!r} must return an Interval, "
+                                 f"got {type(x).__name__}")
+            check_states(x.lo, *lo.shape, system, f"the box function {self!r}")
+            check_states(x.hi, *lo.shape, system, f"the box function {self!r}")
         return x.lo, x.hi
 
     def __repr__(self) -> str:
@@ -83,39 +120,86 @@ def _rk4(f: Callable, x: np.ndarray, u: np.ndarray, h: float, n: int) -> np.ndar
     return x
 
 
+def _disturbance_gain(growth: np.ndarray, w: np.ndarray, tau: float) -> np.ndarray:
+    """`int_0^tau exp(L s) w ds` for a batch (N, d, d) of L and (N, d) of w: the last column
+    of `exp([[L, w], [0, 0]] tau)`."""
+    n, d, _ = growth.shape
+    aug = np.zeros((n, d + 1, d + 1))
+    aug[:, :d, :d], aug[:, :d, d] = growth, w
+    return _expm(aug * tau)[:, :d, d]
+
+
 class GrowthBound:
-    """SCOTS growth bound for `x' = f(x, u)` with sampling time `tau` (one simulator step).
+    """SCOTS growth bound for `x' = f(x, u) + d`, `|d| <= w`, with sampling time `tau` (one
+    simulator step).
 
     `f(x, u)` is vectorized over (N, d) states and (N, m) controls; `L(u)` returns the (N, d, d)
     (or one (d, d)) growth matrix. The centre is integrated by RK4 with `substeps` steps per
-    `tau`; the radius grows as `r <- exp(L tau) r`.
+    `tau`; the radius grows as `r <- exp(L tau) r + int_0^tau exp(L s) w ds`, the solution of
+    `r' = L r + w`. `disturbance` w: a scalar, a (d,) vector or a function of the (N, m)
+    controls giving (N, d). `radius(r, u)`: the user's own radius after one `tau`, instead of
+    `L` and `w`. `measurement` z: input boxes are widened by z (see the module docstring).
     """
 
     label = "growth-bound"
     sound = True
 
     def __init__(self, f: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                 L: Callable[[np.ndarray], np.ndarray], tau: float, substeps: int = 4) -> None:
+                 L: Callable[[np.ndarray], np.ndarray] | np.ndarray | None, tau: float,
+                 substeps: int = 4, *, disturbance: Any = 0.0,
+                 measurement: float | np.ndarray = 0.0,
+                 radius: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
         if not tau > 0 or int(substeps) != substeps or substeps < 1:
             raise SpaceError(f"GrowthBound needs tau > 0 and substeps >= 1, got {tau}, {substeps}")
+        if (L is None) == (radius is None):
+            raise SpaceError("GrowthBound needs exactly one of a growth matrix L(u) and a "
+                             "radius function radius(r, u)")
         self.f, self.L, self.tau, self.substeps = f, L, float(tau), int(substeps)
+        self.disturbance = disturbance if callable(disturbance) else \
+            _check_error("disturbance bound", disturbance)
+        self.measurement = _check_error("measurement error", measurement)
+        self.radius = radius
+
+    def _growth(self, u: np.ndarray, n: int, d: int) -> np.ndarray:
+        growth = np.asarray(self.L(u) if callable(self.L) else self.L, dtype=float)
+        if growth.shape == (d, d):
+            growth = np.broadcast_to(growth, (n, d, d))
+        if growth.shape != (n, d, d):
+            raise SpaceError(f"L(u) must have shape ({n}, {d}, {d}), got {growth.shape}")
+        return growth
+
+    def _wind(self, u: np.ndarray, n: int, d: int) -> np.ndarray:
+        w = self.disturbance(u) if callable(self.disturbance) else self.disturbance
+        w = np.broadcast_to(np.asarray(w, dtype=float), (n, d))
+        if not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise SpaceError("the disturbance bound w(u) must be finite and >= 0")
+        return w
 
     def bounds(self, system, lo, hi, u, period, seed):
+        lo, hi = _measured(lo, hi, self.measurement)
         c, r = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        growth = np.asarray(self.L(u), dtype=float)
-        d = lo.shape[1]
-        if growth.shape == (d, d):
-            growth = np.broadcast_to(growth, (len(lo), d, d))
-        if growth.shape != (len(lo), d, d):
-            raise SpaceError(f"L(u) must have shape ({len(lo)}, {d}, {d}), got {growth.shape}")
-        step = _expm(growth * self.tau)
+        n, d = lo.shape
+        if self.radius is None:
+            growth = self._growth(u, n, d)
+            step = _expm(growth * self.tau)
+            w = self._wind(u, n, d)
+            gain = _disturbance_gain(growth, w, self.tau) if np.any(w) else 0.0
+
+        def f(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+            return check_states(self.f(x, v), n, d, system, "the dynamics f(x, u)")
+
         for _ in range(period):
-            c = _rk4(self.f, c, u, self.tau / self.substeps, self.substeps)
-            r = np.einsum("nij,nj->ni", step, r)
+            c = _rk4(f, c, u, self.tau / self.substeps, self.substeps)
+            if self.radius is None:
+                r = np.einsum("nij,nj->ni", step, r) + gain
+            else:
+                r = check_states(self.radius(r, u), n, d, system, "the radius function")
         return np.nextafter(c - r, -np.inf), np.nextafter(c + r, np.inf)
 
     def __repr__(self) -> str:
-        return f"GrowthBound(tau={self.tau}, substeps={self.substeps})"
+        return (f"GrowthBound(tau={self.tau}, substeps={self.substeps}, "
+                f"disturbance={self.disturbance!r}, measurement={self.measurement!r}, "
+                f"radius={getattr(self.radius, '__qualname__', None)!r})")
 
 
 def _wrapdiff(d: np.ndarray, period: np.ndarray) -> np.ndarray:
@@ -137,6 +221,7 @@ class Empirical:
 
     label = "empirical"
     sound = False
+    simulates = True
 
     def __init__(self, k: int = 8, margin: float | np.ndarray = 0.0, relative: float = 0.0,
                  corners: bool = True, axes: int = 0) -> None:

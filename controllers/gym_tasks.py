@@ -1,0 +1,96 @@
+"""Closed loops on unmodified Gymnasium environments whose state is set from outside.
+
+- `SetStateOnReset`: `reset(options={"state": x})` resets the environment, then sets its state
+  to x (`set_state`, default `env.unwrapped.state`) and observes it (`observe`), so
+  `controllers.validate` can start runs in the winning set of any such environment.
+- `ScalarAction`: a policy whose one-entry actions become the `int` a `Discrete` space takes.
+- `terminated_success`, `stays_inside`: the `success` rules of `validate_from_reset` for a
+  task won by its own termination (MountainCar's flag) and for a task won by staying in a box
+  from some step until the time limit (Pendulum upright).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from controllers.validate import Success
+
+
+def _observe(env: Any) -> np.ndarray:
+    inner = env.unwrapped
+    if hasattr(inner, "_get_obs"):
+        return inner._get_obs()
+    return np.asarray(inner.state, dtype=env.observation_space.dtype)
+
+
+def _set(env: Any, x: np.ndarray) -> None:
+    env.unwrapped.state = np.array(x, dtype=float)
+
+
+class SetStateOnReset(gymnasium.Wrapper):
+    """`reset(options={"state": x})` starts the episode in state x (see the module docstring);
+    `to_state` maps a controller state point to the environment's state (default: itself)."""
+
+    def __init__(self, env: gymnasium.Env, set_state: Callable[[Any, np.ndarray], None] = _set,
+                 observe: Callable[[Any], Any] = _observe,
+                 to_state: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        super().__init__(env)
+        self.set_state, self.observe, self.to_state = set_state, observe, to_state
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[Any, dict[str, Any]]:
+        opts = dict(options or {})
+        state = opts.pop("state", None)
+        obs, info = self.env.reset(seed=seed, options=opts or None)
+        if state is None:
+            return obs, info
+        x = np.asarray(state, dtype=float)
+        self.set_state(self.env, x if self.to_state is None else self.to_state(x))
+        return self.observe(self.env), info
+
+
+class ScalarAction:
+    """`policy` with each action `[a]` returned as `int(a)` (for a `Discrete` action space);
+    `last_info` and `controller` are the policy's."""
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+        self.controller = policy.controller
+
+    @property
+    def last_info(self) -> dict[str, Any]:
+        return self.policy.last_info
+
+    def __call__(self, obs: Any) -> int:
+        return int(np.asarray(self.policy(obs)).reshape(-1)[0])
+
+
+def terminated_success(trajectory: np.ndarray, terminated: bool, truncated: bool,
+                       info: dict[str, Any]) -> bool:
+    """Success is the environment's own termination (before any truncation)."""
+    return bool(terminated)
+
+
+def stays_inside(inside: Callable[[np.ndarray], np.ndarray]) -> Success:
+    """Success is `inside(observations)` holding from some step to the end of the run (the
+    time limit): the run ended held in the set."""
+
+    def success(trajectory: np.ndarray, terminated: bool, truncated: bool,
+                info: dict[str, Any]) -> bool:
+        ok = np.asarray(inside(trajectory), dtype=bool)
+        return bool(truncated and not terminated and ok[-1] and ok.any())
+
+    return success
+
+
+def entry_step(trajectory: np.ndarray, inside: Callable[[np.ndarray], np.ndarray]) -> int | None:
+    """The first step from which `inside` holds to the end of `trajectory` (None: never)."""
+    ok = np.asarray(inside(trajectory), dtype=bool)
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return 0 if len(bad) == 0 else int(bad[-1]) + 1

@@ -1,0 +1,150 @@
+"""What the classic-control programs (pendulum.py, mountain_car.py) share: a `GymTask` declares
+the grid, the dynamics and the objective with `redax.system`; `run_task` synthesizes, saves the
+controller, and flies it on the unmodified Gymnasium environment from `reset(seed=i)`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+from flags import real, whole
+from outdir import OutputFolder
+
+from controllers import ControllerPolicy, HoldAction, validate_from_reset
+from controllers.gym_simulator import GymSimulator
+from controllers.gym_tasks import ScalarAction
+from redax.overapprox import Empirical
+from redax.parallel import KINDS
+from redax.persist import save_controller
+from redax.system import BlackBox, Enclosure, synthesize_controller
+
+
+@dataclass
+class GymTask:
+    """One Gymnasium task: its declarations (`redax.system`), the model's interval function
+    (`box`), how observations give states (`obs_to_state`), how controls give actions
+    (`action`), the controls outside the winning set (`idle`), its success rule, a figure."""
+
+    env_id: str
+    states: list[Any]
+    controls: list[Any]
+    objective: Any
+    box: Callable[..., Any]
+    obs_to_state: Callable[[np.ndarray], np.ndarray]
+    action: Callable[[dict[str, float]], np.ndarray]
+    idle: dict[str, float]
+    success: Any
+    period: int = 1
+    measurement: float = 1e-6
+    figure: Callable[..., None] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def add_task_flags(p: argparse.ArgumentParser, out: str) -> None:
+    """The flags both programs take."""
+    p.add_argument("--out", default=out, help=f"output folder (default: {out})")
+    p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
+                   help="sound: the interval function of the environment's own update rule; "
+                        "empirical: sample the Gymnasium environment itself as a black box "
+                        "(slow: about 10 us per environment step) (default: sound)")
+    p.add_argument("--reset-episodes", type=whole(1), default=500,
+                   help="closed-loop runs from env.reset(seed=i), i = seed, seed + 1, ... "
+                        "(default: 500)")
+    p.add_argument("--seed", type=int, default=0, help="first reset seed (default: 0)")
+    p.add_argument("--executor", choices=list(KINDS), default="auto",
+                   help="where sampling runs (default: auto)")
+    p.add_argument("--margin", type=real(0.0), default=1e-3,
+                   help="inflation of empirical boxes (default: 0.001)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+
+def dynamics_of(task: GymTask, args: argparse.Namespace) -> Any:
+    """The sound enclosure of the model, or the environment sampled as a black box."""
+    if args.overapprox == "sound":
+        return Enclosure(task.box, measurement=task.measurement)
+    states = [s.cover()[0] for s in task.states]
+    sim = GymSimulator(task.env_id, [s.name for s in task.states],
+                       [(c.lb, c.ub) for c in states], [c.name for c in task.controls],
+                       [(min(c.values), max(c.values)) for c in task.controls],
+                       [s.periodic for s in task.states])
+    return BlackBox(sim, Empirical(k=4, axes=2, margin=args.margin))
+
+
+def run_task(task: GymTask, args: argparse.Namespace) -> dict[str, Any]:
+    """Synthesize, save, fly from resets; writes summary.json (and figures) into `args.out`."""
+    with OutputFolder(args.out) as folder:
+        sol = synthesize_controller(task.states, task.controls, dynamics_of(task, args),
+                                    task.objective, period=task.period, name=task.env_id,
+                                    executor=args.executor, progress=not args.no_progress,
+                                    env_id=task.env_id, idle=task.idle, action_of=task.action)
+        save_controller(folder.path("controller.redax"), sol.controller, system=task.env_id,
+                        env_id=task.env_id, period=task.period, idle=task.idle,
+                        sound=sol.sound, game_steps=sol.game.steps)
+        env = gymnasium.make(task.env_id)
+        if task.period > 1:
+            env = HoldAction(env, task.period)
+        discrete = isinstance(env.action_space, gymnasium.spaces.Discrete)
+        policy: Any = ControllerPolicy(
+            sol.controller, obs_map=task.obs_to_state, action_map=task.action,
+            action_space=None if discrete else env.action_space, on_outside="fallback",
+            fallback_action=task.action(task.idle))
+        if discrete:
+            policy = ScalarAction(policy)
+        report = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,
+                                     obs_to_state=lambda o: task.obs_to_state(o[None])[0],
+                                     success=task.success, progress=not args.no_progress)
+        summary = summary_of(task, sol, report)
+        with open(folder.path("summary.json"), "w") as fh:
+            json.dump(summary, fh, indent=2, sort_keys=True)
+        if not args.no_figures and task.figure is not None:
+            task.figure(folder, sol, report)
+        files = folder.publish()
+    print(json.dumps({k: summary[k] for k in ("env_id", "sound", "winning_states",
+                                              "states_total", "seconds", "from_reset")},
+                     indent=1))
+    print("files", ", ".join(files))
+    return summary
+
+
+def summary_of(task: GymTask, sol: Any, report: Any) -> dict[str, Any]:
+    """The summary: the task, the abstraction, the games, the seconds, the runs from reset."""
+    winning = np.asarray(report.started_winning, dtype=bool)
+    failed = {f.episode for f in report.failures}
+    ok = np.array([k not in failed for k in range(report.episodes)])
+    reasons: dict[str, int] = {}
+    for f in report.failures:
+        reasons[f.reason] = reasons.get(f.reason, 0) + 1
+    prob = sol.problem
+    return {
+        "env_id": task.env_id,
+        "sound": sol.sound,
+        "abstraction": "interval function of the environment's update rule (sound)"
+        if sol.sound else "black-box samples of the environment (empirical)",
+        "grid": {s.name: prob.states[s.name].ncells(prob.bits[s.name]) for s in task.states},
+        "controls": {c.name: list(c.values) for c in task.controls},
+        "period": task.period,
+        "states_total": prob.states_total,
+        "winning_states": sol.game.winning.count(),
+        "game_steps": sol.game.steps,
+        "fixed_point": sol.game.fixed_point,
+        **({"invariant_states": sol.stay.winning.count(), "safety_steps": sol.stay.steps}
+           if sol.stay is not None else {}),
+        "seconds": {k: round(v, 3) for k, v in sol.seconds.items()},
+        "from_reset": {
+            "episodes": report.episodes,
+            "winning_starts": int(winning.sum()),
+            "successes": report.successes,
+            "success_rate": report.success_rate,
+            "success_rate_from_winning_starts": float(ok[winning].mean()) if winning.any()
+            else None,
+            "mean_steps": float(np.mean(report.steps)),
+            "failure_reasons": reasons,
+        },
+        **task.extra,
+    }
