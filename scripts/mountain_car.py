@@ -1,0 +1,83 @@
+"""Drive Gymnasium's MountainCar-v0 to the flag with a formally synthesized controller.
+
+The state (position, velocity) is gridded; the three actions (push left, none, push right) are
+the controls, each held for --period environment steps. The objective is to reach the flag,
+position >= 0.5 with velocity >= 0, which is where the environment terminates. Success from
+env.reset(seed=i) is that termination, before the time limit (200 steps) truncates the run.
+
+Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flags import whole  # noqa: E402
+from gym_task import GymTask, add_task_flags, run_task  # noqa: E402
+
+from controllers.gym_tasks import terminated_success  # noqa: E402
+from redax.classic import (  # noqa: E402
+    CAR_GOAL_POSITION,
+    CAR_MAX_POSITION,
+    CAR_MAX_SPEED,
+    CAR_MIN_POSITION,
+    mountain_car_box,
+)
+from redax.system import Control, Reach, State  # noqa: E402
+
+
+def task(args: argparse.Namespace) -> GymTask:
+    flag = {"position": (CAR_GOAL_POSITION, CAR_MAX_POSITION), "velocity": (0.0, CAR_MAX_SPEED)}
+    return GymTask(
+        env_id="MountainCar-v0",
+        states=[State("position", CAR_MIN_POSITION, CAR_MAX_POSITION, bits=args.bits),
+                State("velocity", -CAR_MAX_SPEED, CAR_MAX_SPEED, bits=args.bits)],
+        controls=[Control("action", (0, 1, 2))],
+        objective=Reach(flag), box=mountain_car_box,
+        obs_to_state=lambda obs: np.asarray(obs, dtype=float),
+        action=lambda c: np.array([round(c["action"])]), idle={"action": 1},
+        success=terminated_success, period=args.period, figure=figures,
+        extra={"flag": flag})
+
+
+def figures(folder, sol, report) -> None:
+    """The winning set over (position, velocity), and 20 runs from reset over it."""
+    from redax.plot import _pyplot, plot_set
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 5))
+    plot_set(sol.game.winning, "position", "velocity", ax=ax, color="tab:blue", alpha=0.4)
+    for t in report.trajectories[:20]:
+        ax.plot(t[:, 0], t[:, 1], "-", lw=0.8)
+    ax.axvline(CAR_GOAL_POSITION, color="k", lw=0.8)
+    ax.set(title="MountainCar-v0: winning set and 20 runs from reset(seed=i)")
+    fig.savefig(folder.path("winning_set.png"), dpi=120)
+    fig2, ax2 = plt.subplots(figsize=(6, 4))
+    for t in report.trajectories[:20]:
+        ax2.plot(t[:, 0], lw=0.8)
+    ax2.axhline(CAR_GOAL_POSITION, color="k", lw=0.8)
+    ax2.set(xlabel="environment step", ylabel="position")
+    fig2.savefig(folder.path("trajectories.png"), dpi=120)
+    plt.close("all")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bits", type=whole(2, 14), default=9,
+                   help="bits per state: a (2^bits)^2 grid (default: 9)")
+    p.add_argument("--period", type=whole(1, 20), default=1,
+                   help="environment steps per controller step (default: 1)")
+    add_task_flags(p, "out/mountain_car")
+    args = p.parse_args(argv)
+    summary = run_task(task(args), args)
+    return 0 if summary["from_reset"]["successes"] else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
