@@ -1,0 +1,112 @@
+"""The high-level API of `redax.system`: declarations, bad input, objectives, and that a
+synthesized controller steers its own model (real CUDD)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from redax import Manager, SpaceError, SynthesisError, UnknownVariableError
+from redax.classic import pendulum_box, pendulum_step
+from redax.system import (
+    ODE,
+    Component,
+    Control,
+    Enclosure,
+    Reach,
+    ReachAndStay,
+    Safety,
+    State,
+    build_problem,
+    synthesize_controller,
+)
+
+
+def _f(x, u):
+    return np.column_stack([x[:, 1], u[:, 0]])
+
+
+STATES = [State("p", -1, 1, eta=0.05), State("v", -1, 1, eta=0.05)]
+CONTROLS = [Control.grid("u", -1, 1, 5)]
+ODE_ = ODE(_f, tau=0.4, L=np.array([[0.0, 1.0], [0.0, 0.0]]), disturbance=0.01)
+
+
+def test_bad_declarations_name_the_variable():
+    with pytest.raises(SpaceError, match="state 'p' needs finite bounds lb < ub"):
+        State("p", 1, 1, bits=3)
+    with pytest.raises(SpaceError, match="state 'p': give exactly one of bits and eta"):
+        State("p", 0, 1)
+    with pytest.raises(SpaceError, match="control 'u' has an empty set"):
+        Control("u", ())
+    with pytest.raises(SpaceError, match="'p'.*does not divide"):
+        build_problem([State("p", -1, 1, eta=0.3)], CONTROLS, Reach({"p": (0, 0.1)}))
+    with pytest.raises(UnknownVariableError, match="component F_p names \\['w'\\]"):
+        build_problem(STATES, CONTROLS, Reach({"p": (0, 0.1)}),
+                      components=[Component(("p",), ("p", "w")), Component(("v",), ("v",))])
+    with pytest.raises(SynthesisError, match="every state exactly once"):
+        build_problem(STATES, CONTROLS, Reach({"p": (0, 0.1)}),
+                      components=[Component(("p",), ("p", "v"))])
+
+
+def test_uneven_controls_live_on_indices_and_keep_their_values():
+    c = Control("u", (0.0, 1.0, 5.0))
+    assert c.space().ncells() == 3 and c.value(np.array([0, 2])).tolist() == [0.0, 5.0]
+    assert Control.grid("u", -2, 2, 5).value(np.array([-2.0, 1.0])).tolist() == [-2.0, 1.0]
+
+
+def test_reach_controller_steers_the_exact_flow_into_the_target():
+    sol = synthesize_controller(STATES, CONTROLS, ODE_, Reach({"p": (-.2, .2), "v": (-.2, .2)}),
+                                progress=False, executor="serial")
+    assert sol.sound and sol.game.fixed_point
+    ctrl = sol.controller
+    rng = np.random.default_rng(0)
+    win = [x for x in rng.uniform(-1, 1, (400, 2)) if ctrl.is_winning_point(x)]
+    assert len(win) > 100
+    for x in win[:50]:
+        level = ctrl.level_point(x)
+        while level > 0:                                 # the level falls at every step
+            u = ctrl.allowed_inputs_point(x)[0]["u"]
+            x = x + 0.4 * np.array([x[1] + 0.2 * u, u])  # the exact flow over tau, u held
+            level, was = ctrl.level_point(x), level
+            assert level < was
+        assert abs(x[0]) <= 0.2 and abs(x[1]) <= 0.2
+
+
+def test_decomposed_components_give_a_coarser_but_sound_abstraction():
+    comps = [Component(("p",), ("p", "v", "u")), Component(("v",), ("v", "u"))]
+    mgr = Manager()
+    whole = synthesize_controller(STATES, CONTROLS, ODE_, Safety({"p": (-.8, .8)}), mgr=mgr,
+                                  progress=False, executor="serial")
+    split = synthesize_controller(STATES, CONTROLS, ODE_, Safety({"p": (-.8, .8)}), mgr=mgr,
+                                  components=comps, progress=False, executor="serial")
+    assert set(split.interfaces) == {"F_p", "F_v"}
+    w, s = whole.game.winning.pred, split.game.winning.pred
+    assert (s & ~w) == whole.problem.mgr.false      # decomposition only loses states
+    assert split.game.winning.count() > 0
+
+
+def test_reach_and_stay_keeps_the_pendulum_upright_on_its_model():
+    states = [State("theta", -math.pi, math.pi, bits=7, periodic=True),
+              State("omega", -8, 8, bits=7)]
+    box = {"theta": (-0.3, 0.3), "omega": (-1.0, 1.0)}
+    sol = synthesize_controller(states, [Control.grid("torque", -2, 2, 5)],
+                                Enclosure(pendulum_box), ReachAndStay(box), period=2,
+                                progress=False, executor="serial")
+    ctrl, z = sol.controller, sol.stay.winning
+    assert sol.stay.fixed_point and z.count() > 0 and sol.game.winning.count() > z.count()
+    rng = np.random.default_rng(1)
+    starts = [x for x in rng.uniform([-3, -1], [3, 1], (100, 2)) if ctrl.is_winning_point(x)]
+    assert len(starts) > 50
+    for x in starts:
+        entered = None
+        for k in range(150):
+            u = np.array([[ctrl.allowed_inputs_point(x)[0]["torque"]]])
+            x = pendulum_step(pendulum_step(x[None], u), u)[0]
+            x[0] = (x[0] + math.pi) % (2 * math.pi) - math.pi
+            inside = abs(x[0]) <= 0.3 and abs(x[1]) <= 1.0
+            in_z = entered is None and ctrl.level_point(x) == 0
+            entered = k if in_z else entered
+            assert entered is None or inside      # once in the invariant set, always upright
+        assert entered is not None
