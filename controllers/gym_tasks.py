@@ -31,14 +31,16 @@ def _set(env: Any, x: np.ndarray) -> None:
     env.unwrapped.state = np.array(x, dtype=float)
 
 
-class SetStateOnReset(gymnasium.Wrapper):
+class SetStateOnReset(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     """`reset(options={"state": x})` starts the episode in state x (see the module docstring);
     `to_state` maps a controller state point to the environment's state (default: itself)."""
 
     def __init__(self, env: gymnasium.Env, set_state: Callable[[Any, np.ndarray], None] = _set,
                  observe: Callable[[Any], Any] = _observe,
                  to_state: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
-        super().__init__(env)
+        gymnasium.utils.RecordConstructorArgs.__init__(self, set_state=set_state,
+                                                       observe=observe, to_state=to_state)
+        gymnasium.Wrapper.__init__(self, env)
         self.set_state, self.observe, self.to_state = set_state, observe, to_state
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
