@@ -7,6 +7,9 @@
   set and their report; `validate_from_reset`: runs from the environment's own `reset()`.
 - `plot_validation`: trajectories over the winning set; `plot_landings`: lander flights over the
   ground and the pad.
+- `GymSimulator`: a Gymnasium environment with a settable state as a batched simulator;
+  `SetStateOnReset`, `ScalarAction`, `stays_inside`, `terminated_success`, `entry_step`: closed
+  loops on unmodified environments.
 - `AutomatonPolicy`, `run_automaton`, `AutomatonReport`, `plot_automaton_runs`: the same for
   controllers with memory (automaton objectives); the shield takes them too.
 
@@ -16,6 +19,14 @@ Imports redax, numpy and gymnasium (never the environments).
 from controllers.automaton_loop import AutomatonReport, run_automaton
 from controllers.automaton_plots import plot_automaton_runs
 from controllers.automaton_policy import AutomatonPolicy
+from controllers.gym_simulator import GymSimulator
+from controllers.gym_tasks import (
+    ScalarAction,
+    SetStateOnReset,
+    entry_step,
+    stays_inside,
+    terminated_success,
+)
 from controllers.hold import HoldAction
 from controllers.plots import plot_landings, plot_validation
 from controllers.policy import ControllerPolicy
@@ -32,4 +43,6 @@ __all__ = [
     "AutomatonPolicy", "AutomatonReport", "plot_automaton_runs", "run_automaton",
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
     "plot_landings", "plot_validation", "sample_winning", "validate", "validate_from_reset",
+    "GymSimulator", "ScalarAction", "SetStateOnReset", "entry_step", "stays_inside",
+    "terminated_success",
 ]

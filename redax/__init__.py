@@ -22,6 +22,7 @@ from redax.errors import (
     SynthesisError,
     UnknownVariableError,
 )
+from redax.grids import grid_cover, scots_points
 from redax.interface import Interface
 from redax.interval import Interval
 from redax.memory import AutomatonController
@@ -69,6 +70,20 @@ from redax.synthesis import (
     downsample_with_progress,
     greedy_quantization,
 )
+from redax.system import (
+    ODE,
+    BlackBox,
+    Component,
+    Control,
+    Enclosure,
+    Reach,
+    ReachAndStay,
+    Safety,
+    Solution,
+    State,
+    build_problem,
+    synthesize_controller,
+)
 
 __version__ = "0.1.0"
 
@@ -90,4 +105,6 @@ __all__ = [
     "nonblock", "ohide", "open_executor", "parallel", "predecessor", "refine", "refine_all",
     "refines", "rename", "save_controller", "save_interface", "series", "shared_refinable",
     "synthesize",
+    "BlackBox", "Component", "Control", "Enclosure", "ODE", "Reach", "ReachAndStay", "Safety",
+    "Solution", "State", "build_problem", "grid_cover", "scots_points", "synthesize_controller",
 ]
