@@ -5,6 +5,8 @@
     redax rollout FILE        replay a saved controller (winning starts, resets, a GIF)
     redax patrol [flags]      Dubins patrol of two regions around an obstacle (Büchi)
     redax sequence [flags]    Dubins visit of three regions in order (reach on a product)
+    redax pendulum [flags]    Gymnasium's Pendulum-v1: swing up and stay upright
+    redax mountain-car [flags]  Gymnasium's MountainCar-v0: reach the flag
 
 `python -m redax_cli ...` is the same command.
 """
@@ -18,7 +20,8 @@ from redax_cli.exits import run_main
 
 COMMANDS = {"dubins": "redax_cli.dubins", "lander": "redax_cli.lander",
             "rollout": "redax_cli.rollout", "patrol": "redax_cli.patrol",
-            "sequence": "redax_cli.sequence"}
+            "sequence": "redax_cli.sequence", "pendulum": "redax_cli.pendulum",
+            "mountain-car": "redax_cli.mountain_car"}
 """Each subcommand and the module whose `main(argv)` runs it."""
 
 

@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from test_dubins_script import ROOT
+from tests.scripts.test_dubins_script import ROOT
 
 
 def test_the_api_reference_is_current():

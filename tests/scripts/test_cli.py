@@ -10,9 +10,9 @@ import sys
 import tomllib
 
 import pytest
-from test_dubins_script import ROOT
 
 from redax_cli import COMMANDS, main
+from tests.scripts.test_dubins_script import ROOT
 
 
 def _python_m(*args: str) -> subprocess.CompletedProcess:
@@ -60,4 +60,9 @@ def test_the_scripts_are_thin_callers_of_the_package():
         with open(os.path.join(ROOT, "scripts", script)) as fh:
             text = fh.read()
         assert f"from redax_cli.{module} import main, parse" in text
+        assert "sys.path" not in text and len(text.splitlines()) < 15
+    for script, module in (("pendulum.py", "pendulum"), ("mountain_car.py", "mountain_car")):
+        with open(os.path.join(ROOT, "scripts", script)) as fh:
+            text = fh.read()
+        assert f"from redax_cli.{module} import main" in text
         assert "sys.path" not in text and len(text.splitlines()) < 15
