@@ -23,7 +23,8 @@ from tqdm.auto import tqdm
 from redax import ControllerError, MemorylessController, RedaxError
 
 Success = Callable[[np.ndarray, bool, bool, dict[str, Any]], bool]
-"""`success(trajectory, terminated, truncated, info)`: did a run from reset succeed."""
+"""`success(trajectory, terminated, truncated, info)`: did a run succeed (for tasks whose
+environment sets no `info["success"]`)."""
 
 
 @dataclass
@@ -140,7 +141,8 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
              winning: MemorylessController | None = None,
              to_env_state: Callable[[np.ndarray], np.ndarray] | None = None,
              from_target: bool = False, progress: bool = False,
-             reached: Callable[[dict[str, Any]], bool] | None = None) -> ValidationReport:
+             reached: Callable[[dict[str, Any]], bool] | None = None,
+             success: Success | None = None) -> ValidationReport:
     """Run `policy` in closed loop on `env` (a Gymnasium environment) and report.
 
     initial_states: `(episodes, n_states)` controller state points; by default `episodes`
@@ -154,6 +156,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     reached: `reached(info)` tells from an environment step's info that the controller's target
         was reached (default: the policy saw a target cell, level 0); from then on the policy's
         fallback is allowed (a lander whose target is a touchdown still has to come to rest).
+    success: decides a run's success instead of `info["success"]` (see `Success`).
     A policy that raises a redax error (e.g. the state left the winning set) ends the run as a
     failure with reason "policy: <error>"; a fallback decision (`policy.last_info["fallback"]`)
     is recorded the same way but the run goes on.
@@ -176,7 +179,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
                                     disable=not progress, leave=False)):
         state = start if to_env_state is None else np.asarray(to_env_state(start))
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
-        run = _episode(env, policy, obs, cap, strict=True, reached=reached)
+        run = _episode(env, policy, obs, cap, strict=True, reached=reached, success=success)
         _record(report, ep, start, int(levels[ep]), run, env)
     return report
 

@@ -6,8 +6,9 @@ periodic, controls v in {0.25, 0.5}, omega in {-1.5, 0, 1.5}, L = 1.4:
     px+ = px + v cos(theta),   py+ = py + v sin(theta),   theta+ = theta + (v / L) sin(omega).
 
 `DubinsModel` is these dynamics behind the simulator protocol, `dubins_box` their sound interval
-enclosure, `dubins_specs` the paper's decomposed interfaces F_x, F_y, F_theta, and
-`dubins_problem` the reach(-avoid) problem over them. Any system
+enclosure, `dubins_declarations` the vehicle in `redax.system`'s terms (with the paper's
+decomposed interfaces F_x, F_y, F_theta), and `dubins_problem` the reach(-avoid) problem over
+them. Any system
 with the same state and control names (e.g. the Dubins simulator of the environments) can stand
 in for `DubinsModel`: a `SoundBox` reads only its names and bounds.
 """
@@ -22,8 +23,8 @@ from redax.abstraction import InterfaceSpec
 from redax.bdd import Manager
 from redax.interval import Interval, cos, sin, stack
 from redax.overapprox import SoundBox
-from redax.problem import Problem, declare_by_sharing
-from redax.spaces import DynamicCover, EmbeddedGrid
+from redax.problem import Problem
+from redax.system import Component, Control, Reach, State, build_problem
 
 DUBINS_LENGTH = 1.4
 DUBINS_V = (0.25, 0.5)
@@ -63,22 +64,23 @@ def dubins_box(x: Interval, u: np.ndarray, length: float = DUBINS_LENGTH) -> Int
     return stack([px + Interval(v) * cos(th), py + Interval(v) * sin(th), th + turn], axis=1)
 
 
+def dubins_declarations(bits: int = 7) -> tuple[list[State], list[Control], list[Component]]:
+    """The Dubins vehicle in `redax.system`'s terms: (px, py, theta) with `bits` bits each,
+    theta periodic; controls v, omega; the paper's components F_x: (px, theta, v) -> px+,
+    F_y: (py, theta, v) -> py+, F_theta: (theta, v, omega) -> theta+ (omega hidden in the
+    first two)."""
+    states = [State("px", -2.0, 2.0, bits=bits), State("py", -2.0, 2.0, bits=bits),
+              State("theta", -np.pi, np.pi, bits=bits, periodic=True)]
+    controls = [Control("v", DUBINS_V), Control("omega", DUBINS_OMEGA)]
+    components = [Component(("px",), ("px", "theta", "v"), "F_x"),
+                  Component(("py",), ("py", "theta", "v"), "F_y"),
+                  Component(("theta",), ("theta", "v", "omega"), "F_theta")]
+    return states, controls, components
+
+
 def dubins_specs(bits: int = 7) -> list[InterfaceSpec]:
-    """The paper's F_x: (px, theta, v) -> px_next, F_y: (py, theta, v) -> py_next and
-    F_theta: (theta, v, omega) -> theta_next, with `bits` bits per state."""
-    pos = DynamicCover(-2.0, 2.0)
-    ang = DynamicCover(-np.pi, np.pi, periodic=True)
-    v = EmbeddedGrid(2, *DUBINS_V)
-    w = EmbeddedGrid(3, DUBINS_OMEGA[0], DUBINS_OMEGA[-1])
-    omega = {"omega": DUBINS_OMEGA}
-    return [
-        InterfaceSpec(inputs={"px": (pos, bits), "theta": (ang, bits), "v": v},
-                      outputs={"px_next": (pos, bits)}, hidden_controls=omega),
-        InterfaceSpec(inputs={"py": (pos, bits), "theta": (ang, bits), "v": v},
-                      outputs={"py_next": (pos, bits)}, hidden_controls=omega),
-        InterfaceSpec(inputs={"theta": (ang, bits), "v": v, "omega": w},
-                      outputs={"theta_next": (ang, bits)}),
-    ]
+    """The interface specs of `dubins_declarations` (F_x, F_y, F_theta)."""
+    return list(dubins_problem(bits).specs.values())
 
 
 def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]] = (),
@@ -87,27 +89,15 @@ def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]]
     """The paper's Dubins vehicle: reach `target` (px, py box, any theta), avoiding the
     `obstacles` ((px, py) boxes), with `bits` bits per state; the environment is made with
     `physical_actions=True`, so an action is the control (v, omega) itself."""
-    mgr = Manager() if mgr is None else mgr
-    specs = dubins_specs(bits)
-    declare_by_sharing(mgr, specs)
-    pos = DynamicCover(-2.0, 2.0)
-    ang = DynamicCover(-np.pi, np.pi, periodic=True)
-    v, w = specs[0].inputs["v"], specs[2].inputs["omega"]
-    avoid = [{"px": tuple(ob[0]), "py": tuple(ob[1])} for ob in obstacles]
-    return Problem(
-        name="dubins", mgr=mgr,
-        states={"px": pos, "py": pos, "theta": ang},
-        controls={"v": v, "omega": w},
-        bits={"px": bits, "py": bits, "theta": bits},
-        specs={"F_x": specs[0], "F_y": specs[1], "F_theta": specs[2]},
-        target_box={"px": tuple(target[0]), "py": tuple(target[1])},
-        avoid_boxes=avoid,
-        action_of=dubins_action,
-        env_id="redax/Dubins-v0",
+    states, controls, components = dubins_declarations(bits)
+    objective = Reach(target={"px": tuple(target[0]), "py": tuple(target[1])},
+                      avoid=[{"px": tuple(ob[0]), "py": tuple(ob[1])} for ob in obstacles])
+    return build_problem(
+        states, controls, objective, components=components, name="dubins", mgr=mgr,
+        action_of=dubins_action, env_id="redax/Dubins-v0",
         idle={"v": DUBINS_V[0], "omega": 0.0},
         env_kwargs={"physical_actions": True, "target": [list(target[0]), list(target[1])],
-                    "obstacles": [[list(a), list(b)] for a, b in obstacles]},
-    )
+                    "obstacles": [[list(a), list(b)] for a, b in obstacles]})
 
 
 def dubins_action(c: Mapping[str, float]) -> np.ndarray:

@@ -106,7 +106,7 @@ class Control:
         v = np.array(self.values)
         even = len(v) == 1 or np.allclose(np.diff(v), (v[-1] - v[0]) / (len(v) - 1),
                                           rtol=1e-12, atol=0.0)
-        return EmbeddedGrid(len(v), v[0], v[-1]) if even else DiscreteSet(len(v))
+        return EmbeddedGrid(len(v), float(v[0]), float(v[-1])) if even else DiscreteSet(len(v))
 
     def value(self, points: np.ndarray) -> np.ndarray:
         """The declared values of points of `space()` (grid points or indices)."""

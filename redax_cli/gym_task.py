@@ -13,15 +13,16 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from controllers import ControllerPolicy, HoldAction, validate_from_reset
+from controllers import ControllerPolicy, HoldAction, validate, validate_from_reset
 from controllers.gym_simulator import GymSimulator
-from controllers.gym_tasks import ScalarAction
+from controllers.gym_tasks import ScalarAction, SetStateOnReset
 from redax.overapprox import Empirical
 from redax.parallel import KINDS
 from redax.persist import save_controller
 from redax.system import BlackBox, Enclosure, synthesize_controller
 from redax_cli.flags import real, whole
 from redax_cli.outdir import OutputFolder
+from redax_cli.summary import closed_loop_summary
 
 
 @dataclass
@@ -52,6 +53,8 @@ def add_task_flags(p: argparse.ArgumentParser, out: str) -> None:
                    help="sound: the interval function of the environment's own update rule; "
                         "empirical: sample the Gymnasium environment itself as a black box "
                         "(slow: about 10 us per environment step) (default: sound)")
+    p.add_argument("--episodes", type=whole(1), default=100,
+                   help="closed-loop runs from random winning states (default: 100)")
     p.add_argument("--reset-episodes", type=whole(1), default=500,
                    help="closed-loop runs from env.reset(seed=i), i = seed, seed + 1, ... "
                         "(default: 500)")
@@ -86,34 +89,48 @@ def run_task(task: GymTask, args: argparse.Namespace) -> dict[str, Any]:
         save_controller(folder.path("controller.redax"), sol.controller, system=task.env_id,
                         env_id=task.env_id, period=task.period, idle=task.idle,
                         sound=sol.sound, game_steps=sol.game.steps)
-        env = gymnasium.make(task.env_id)
-        if task.period > 1:
-            env = HoldAction(env, task.period)
-        discrete = isinstance(env.action_space, gymnasium.spaces.Discrete)
-        policy: Any = ControllerPolicy(
-            sol.controller, obs_map=task.obs_to_state, action_map=task.action,
-            action_space=None if discrete else env.action_space, on_outside="fallback",
-            fallback_action=task.action(task.idle))
-        if discrete:
-            policy = ScalarAction(policy)
+        env = held(task, gymnasium.make(task.env_id))
+        policy = policy_of(task, sol, env)
         report = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,
                                      obs_to_state=lambda o: task.obs_to_state(o[None])[0],
                                      success=task.success, progress=not args.no_progress)
-        summary = summary_of(task, sol, report)
+        from_winning = validate(held(task, SetStateOnReset(gymnasium.make(task.env_id))),
+                                policy, episodes=args.episodes, seed=args.seed,
+                                winning=sol.controller, success=task.success,
+                                progress=not args.no_progress)
+        summary = summary_of(task, sol, report, from_winning)
         with open(folder.path("summary.json"), "w") as fh:
             json.dump(summary, fh, indent=2, sort_keys=True)
         if not args.no_figures and task.figure is not None:
             task.figure(folder, sol, report)
         files = folder.publish()
     print(json.dumps({k: summary[k] for k in ("env_id", "sound", "winning_states",
-                                              "states_total", "seconds", "from_reset")},
+                                              "states_total", "seconds", "closed_loop",
+                                              "from_reset")},
                      indent=1))
     print("files", ", ".join(files))
     return summary
 
 
-def summary_of(task: GymTask, sol: Any, report: Any) -> dict[str, Any]:
-    """The summary: the task, the abstraction, the games, the seconds, the runs from reset."""
+def held(task: GymTask, env: gymnasium.Env) -> gymnasium.Env:
+    """`env` with each action held for the task's period."""
+    return HoldAction(env, task.period) if task.period > 1 else env
+
+
+def policy_of(task: GymTask, sol: Any, env: gymnasium.Env) -> Any:
+    """The controller as a policy for `env`: observations to states, controls to actions, the
+    idle controls outside the winning set (an int action for a `Discrete` space)."""
+    discrete = isinstance(env.action_space, gymnasium.spaces.Discrete)
+    policy: Any = ControllerPolicy(
+        sol.controller, obs_map=task.obs_to_state, action_map=task.action,
+        action_space=None if discrete else env.action_space, on_outside="fallback",
+        fallback_action=task.action(task.idle))
+    return ScalarAction(policy) if discrete else policy
+
+
+def summary_of(task: GymTask, sol: Any, report: Any, from_winning: Any) -> dict[str, Any]:
+    """The summary: the task, the abstraction, the games, the seconds, the runs from random
+    winning states (`closed_loop`) and from reset (`from_reset`)."""
     winning = np.asarray(report.started_winning, dtype=bool)
     failed = {f.episode for f in report.failures}
     ok = np.array([k not in failed for k in range(report.episodes)])
@@ -136,6 +153,7 @@ def summary_of(task: GymTask, sol: Any, report: Any) -> dict[str, Any]:
         **({"invariant_states": sol.stay.winning.count(), "safety_steps": sol.stay.steps}
            if sol.stay is not None else {}),
         "seconds": {k: round(v, 3) for k, v in sol.seconds.items()},
+        "closed_loop": closed_loop_summary(from_winning),
         "from_reset": {
             "episodes": report.episodes,
             "winning_starts": int(winning.sum()),

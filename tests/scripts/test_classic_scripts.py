@@ -30,8 +30,9 @@ def _run(script: str, out: str, *flags: str) -> dict:
 ])
 def test_script_succeeds_from_the_environments_resets(tmp_path, script, env_id, flags):
     out = str(tmp_path / "out")
-    s = _run(script, out, "--reset-episodes", "60", *flags)
-    fr = s["from_reset"]
+    s = _run(script, out, "--reset-episodes", "60", "--episodes", "20", *flags)
+    fr, cl = s["from_reset"], s["closed_loop"]
+    assert cl["episodes"] == 20 and cl["successes"] == 20 and cl["all_met_spec"]
     assert s["env_id"] == env_id and s["sound"] is True
     assert {"episodes", "winning_starts", "successes", "success_rate"} <= set(fr)
     assert fr["episodes"] == 60 and fr["winning_starts"] == 60
