@@ -33,13 +33,12 @@ from typing import Any
 
 import numpy as np
 
-from redax.abstraction import InterfaceSpec
 from redax.bdd import Manager
 from redax.errors import SynthesisError
 from redax.lander_model import LanderModel, lander_box
 from redax.overapprox import Empirical, SoundBox
-from redax.problem import NEXT, Problem, declare_by_sharing
-from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid
+from redax.problem import Problem
+from redax.system import Component, Control, Reach, State, build_problem
 
 LANDER_U1 = (0.0, 0.66, 0.83, 1.0)
 LANDER_U2 = (-0.5, 0.0, 0.5)
@@ -118,41 +117,27 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
                              f"the states are {list(STATES)}")
     b = {**pre.bits, **(bits or {})}
     bounds = landing_region(region)
-    mgr = Manager() if mgr is None else mgr
-    sp = {n: DynamicCover(*bounds[n]) for n in STATES}
-    u1, u2 = DiscreteSet(len(LANDER_U1)), EmbeddedGrid(3, LANDER_U2[0], LANDER_U2[-1])
-    u1_values = np.asarray(LANDER_U1)
-
-    def to_controls(c: Mapping[str, np.ndarray]) -> np.ndarray:
-        return to_action(u1_values[np.asarray(c["u1"], dtype=np.int64)], np.asarray(c["u2"]))
-
-    hidden_u1 = {"u1": tuple(range(len(LANDER_U1)))}
-
-    def spec(inputs: dict[str, Any], out: str, hidden: dict | None = None) -> InterfaceSpec:
-        ins = {k: (sp[k], v) if isinstance(v, int) else v for k, v in inputs.items()}
-        return InterfaceSpec(inputs=ins, outputs={out + NEXT: (sp[out], b[out])}, period=period,
-                             hidden_controls=hidden or {}, to_controls=to_controls)
-
-    specs = {
-        "F_px": spec({"px": b["px"], "vx": b["vx"], "theta": pre.theta_pos, "u1": u1, "u2": u2},
-                     "px"),
-        "F_py": spec({"py": b["py"], "vy": b["vy"], "u1": u1, "u2": u2}, "py"),
-        "F_vx": spec({"vx": b["vx"], "theta": b["theta"], "omega": b["omega"], "u1": u1,
-                      "u2": u2}, "vx"),
-        "F_vy": spec({"vy": b["vy"], "u1": u1, "u2": u2}, "vy"),
-        "F_theta": spec({"theta": b["theta"], "omega": b["omega"], "u2": u2}, "theta", hidden_u1),
-        "F_omega": spec({"omega": b["omega"], "u2": u2}, "omega", hidden_u1),
-    }
+    states = [State(n, *bounds[n], bits=b[n]) for n in STATES]
+    controls = [Control("u1", LANDER_U1), Control("u2", LANDER_U2)]
+    th = ("theta", pre.theta_pos)
+    components = [
+        Component(("px",), ("px", "vx", th, "u1", "u2"), "F_px"),
+        Component(("py",), ("py", "vy", "u1", "u2"), "F_py"),
+        Component(("vx",), ("vx", "theta", "omega", "u1", "u2"), "F_vx"),
+        Component(("vy",), ("vy", "u1", "u2"), "F_vy"),
+        Component(("theta",), ("theta", "omega", "u2"), "F_theta"),
+        Component(("omega",), ("omega", "u2"), "F_omega"),
+    ]
+    tgt = dict(LANDING_TARGET if target is None else target)
+    objective = Reach(target=tgt, safe={"py": (0.0, bounds["py"][1])})
     # The horizontal chain on top, the vertical pair below: the basins couple them only through
     # the time left before touchdown, and this order keeps that coupling at the bottom.
-    declare_by_sharing(mgr, list(specs.values()),
-                       order=["u2", "omega", "theta", "vx", "px", "u1", "py", "vy"])
-    tgt = dict(LANDING_TARGET if target is None else target)
-    return Problem(
-        name="lunar_lander", mgr=mgr, states=sp, controls={"u1": u1, "u2": u2}, bits=b,
-        specs=specs, target_box=tgt, action_of=lander_action(to_action), period=period,
-        env_id="redax/LunarLander-v0", env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE),
-        safe_box={"py": (0.0, bounds["py"][1])}, cost=fuel, reached_info="touched")
+    return build_problem(
+        states, controls, objective, components=components, period=period,
+        name="lunar_lander", mgr=mgr, order=["u2", "omega", "theta", "vx", "px", "u1", "py", "vy"],
+        to_system=lambda powers: to_action(powers[:, 0], powers[:, 1]),
+        action_of=lander_action(to_action), env_id="redax/LunarLander-v0",
+        env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE), cost=fuel, reached_info="touched")
 
 
 def fuel(c: Mapping[str, float]) -> float:

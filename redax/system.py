@@ -116,14 +116,21 @@ class Control:
 @dataclass(frozen=True)
 class Component:
     """One interface of a decomposed system: it computes the next value of `outputs` from the
-    variables (states and controls) it `reads`; `name` defaults to `F_<outputs>`."""
+    variables (states and controls) it `reads`; a read `(x, k)` sees state x at its first k
+    bits only (the union of its finer cells below each prefix); `name` defaults to
+    `F_<outputs>`."""
 
     outputs: tuple[str, ...]
-    reads: tuple[str, ...]
+    reads: tuple[str | tuple[str, int], ...]
     name: str | None = None
 
     def label(self) -> str:
         return self.name or "F_" + "_".join(self.outputs)
+
+    def read_bits(self) -> dict[str, int | None]:
+        """Each variable read, with the bits it is read at (None: all of them)."""
+        return {r[0]: int(r[1]) for r in self.reads if not isinstance(r, str)} | {
+            r: None for r in self.reads if isinstance(r, str)}
 
 
 @dataclass
@@ -226,7 +233,7 @@ def _components(states: Sequence[State], controls: Sequence[Control],
         return [Component(tuple(snames), (*snames, *(c.name for c in controls)), "F")]
     outs = [x for c in components for x in c.outputs]
     for c in components:
-        bad = sorted((set(c.reads) | set(c.outputs)) - known)
+        bad = sorted((set(c.read_bits()) | set(c.outputs)) - known)
         if bad:
             raise UnknownVariableError(f"component {c.label()} names {bad}, which are not "
                                        f"declared (states {snames}, controls "
@@ -250,7 +257,8 @@ def signature(states: Sequence[State], controls: Sequence[Control]) -> Signature
                      tuple(bool(s.periodic) for s in states))
 
 
-def _to_controls(controls: Sequence[Control], order: Sequence[str]
+def _to_controls(controls: Sequence[Control], order: Sequence[str],
+                 to_system: Callable[[np.ndarray], np.ndarray] | None = None
                  ) -> Callable[[Mapping[str, np.ndarray]], np.ndarray]:
     by_name = {c.name: c for c in controls}
     missing = [u for u in order if u not in by_name]
@@ -259,7 +267,8 @@ def _to_controls(controls: Sequence[Control], order: Sequence[str]
                                    f"({list(by_name)})")
 
     def to_controls(values: Mapping[str, np.ndarray]) -> np.ndarray:
-        return np.stack([by_name[u].value(values[u]) for u in order], axis=1)
+        declared = np.stack([by_name[u].value(values[u]) for u in order], axis=1)
+        return declared if to_system is None else np.asarray(to_system(declared))
 
     return to_controls
 
@@ -275,25 +284,30 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
                   components: Sequence[Component] | None = None, period: int = 1,
                   control_order: Sequence[str] | None = None, name: str = "system",
                   mgr: Manager | None = None, order: Sequence[str] | None = None,
+                  to_system: Callable[[np.ndarray], np.ndarray] | None = None,
                   **problem: Any) -> Problem:
     """The `Problem` of the declarations: one `InterfaceSpec` per component (reading its
     `reads`, the other controls hidden over all their values), the variables declared most
     shared first (`declare_by_sharing`, or `order`), the objective's boxes. `control_order`:
-    the simulator's control names (default: the declared ones); `problem`: more `Problem`
-    fields (`env_id`, `idle`, `action_of`, ...)."""
+    the simulator's control names (default: the declared ones); `to_system`: the simulator's
+    controls `(N, m')` of the declared values `(N, m)` in that order, for a simulator that takes
+    other controls (default: the values themselves); `problem`: more `Problem` fields
+    (`env_id`, `idle`, `action_of`, ...)."""
     _declared(states, controls)
     comps = _components(states, controls, components)
     covers = {s.name: s.cover() for s in states}
     cspaces = {c.name: c.space() for c in controls}
-    to_controls = _to_controls(controls, list(control_order or [c.name for c in controls]))
+    to_controls = _to_controls(controls, list(control_order or [c.name for c in controls]),
+                               to_system)
     specs = {}
     for comp in comps:
+        reads = comp.read_bits()
         specs[comp.label()] = InterfaceSpec(
-            inputs={**{x: covers[x] for x in comp.reads if x in covers},
-                    **{u: cspaces[u] for u in comp.reads if u in cspaces}},
+            inputs={**{x: _read(covers[x], k, comp, x) for x, k in reads.items() if x in covers},
+                    **{u: cspaces[u] for u in reads if u in cspaces}},
             outputs={x + NEXT: covers[x] for x in comp.outputs},
             hidden_controls={u: tuple(np.asarray(sp.points).tolist())
-                             for u, sp in cspaces.items() if u not in comp.reads},
+                             for u, sp in cspaces.items() if u not in reads},
             to_controls=to_controls, period=period)
     mgr = Manager() if mgr is None else mgr
     declare_by_sharing(mgr, list(specs.values()), order)
@@ -303,6 +317,18 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
                    target_box=dict(target), avoid_boxes=[dict(b) for b in avoid],
                    safe_box=None if safe is None else dict(safe), period=period,
                    **{"action_of": _action_of(controls), **problem})
+
+
+def _read(cover: tuple[Space, int], bits: int | None, comp: Component, x: str
+          ) -> tuple[Space, int]:
+    """A state's cover and the bits a component reads it at (at most its own)."""
+    space, own = cover
+    if bits is None:
+        return cover
+    if not 1 <= bits <= own or not isinstance(space, DynamicCover):
+        raise SpaceError(f"component {comp.label()} reads {x} at {bits} bits; a read may take "
+                         f"1..{own} bits of a state declared by bits (not eta)")
+    return space, bits
 
 
 def _boxes(objective: Any) -> tuple[Box, Sequence[Box], Box | None]:

@@ -110,3 +110,17 @@ def test_reach_and_stay_keeps_the_pendulum_upright_on_its_model():
             entered = k if in_z else entered
             assert entered is None or inside      # once in the invariant set, always upright
         assert entered is not None
+
+
+def test_a_component_may_read_a_state_at_fewer_bits_and_its_controls_mapped():
+    states = [State("p", -1, 1, bits=5), State("v", -1, 1, bits=5)]
+    comps = [Component(("p",), ("p", ("v", 3), "u")), Component(("v",), ("v", "u"))]
+    pb = build_problem(states, CONTROLS, Reach({"p": (-.5, .5)}), components=comps,
+                       to_system=lambda c: 2 * c)
+    assert pb.specs["F_p"].inputs["v"][1] == 3 and pb.specs["F_v"].inputs["v"][1] == 5
+    assert np.array_equal(pb.specs["F_p"].to_controls({"u": np.array([-1.0, 0.5])}),
+                          [[-2.0], [1.0]])
+    for bad in (("v", 6), ("v", 0)):
+        with pytest.raises(SpaceError, match="reads v at"):
+            build_problem(states, CONTROLS, Reach({"p": (-.5, .5)}),
+                          components=[Component(("p",), ("p", bad, "u")), comps[1]])
