@@ -22,7 +22,7 @@ from redax.persist import save_controller
 from redax.system import BlackBox, Enclosure, synthesize_controller
 from redax_cli.flags import real, whole
 from redax_cli.outdir import OutputFolder
-from redax_cli.summary import closed_loop_summary
+from redax_cli.summary import closed_loop_summary, from_reset_summary
 
 
 @dataclass
@@ -131,12 +131,6 @@ def policy_of(task: GymTask, sol: Any, env: gymnasium.Env) -> Any:
 def summary_of(task: GymTask, sol: Any, report: Any, from_winning: Any) -> dict[str, Any]:
     """The summary: the task, the abstraction, the games, the seconds, the runs from random
     winning states (`closed_loop`) and from reset (`from_reset`)."""
-    winning = np.asarray(report.started_winning, dtype=bool)
-    failed = {f.episode for f in report.failures}
-    ok = np.array([k not in failed for k in range(report.episodes)])
-    reasons: dict[str, int] = {}
-    for f in report.failures:
-        reasons[f.reason] = reasons.get(f.reason, 0) + 1
     prob = sol.problem
     return {
         "env_id": task.env_id,
@@ -154,15 +148,6 @@ def summary_of(task: GymTask, sol: Any, report: Any, from_winning: Any) -> dict[
            if sol.stay is not None else {}),
         "seconds": {k: round(v, 3) for k, v in sol.seconds.items()},
         "closed_loop": closed_loop_summary(from_winning),
-        "from_reset": {
-            "episodes": report.episodes,
-            "winning_starts": int(winning.sum()),
-            "successes": report.successes,
-            "success_rate": report.success_rate,
-            "success_rate_from_winning_starts": float(ok[winning].mean()) if winning.any()
-            else None,
-            "mean_steps": float(np.mean(report.steps)),
-            "failure_reasons": reasons,
-        },
+        "from_reset": from_reset_summary(report),
         **task.extra,
     }

@@ -111,6 +111,7 @@ def from_reset_summary(report: Any) -> dict[str, Any] | None:
         "successes": report.successes,
         "success_rate": report.success_rate,
         "success_rate_from_winning_starts": float(ok[winning].mean()) if winning.any() else None,
+        "mean_steps": float(np.mean(report.steps)),
         "reasons": reasons,
     }
 
