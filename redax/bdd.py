@@ -14,6 +14,7 @@ import io
 import re
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from redax.errors import BDDMemoryError, SignatureMismatchError, SpaceError, UnknownVariableError
@@ -42,6 +43,19 @@ def split_bit(bit: str) -> tuple[str, int]:
     if m is None:
         raise UnknownVariableError(f"{bit!r} is not a bit name of the form <variable>_<index>")
     return m.group("var"), int(m.group("idx"))
+
+
+@dataclass
+class NodeTable:
+    """BDD nodes as rows, children first. Row k (from 1) is `ite(bits[var[k-1]], high, low)`; a
+    reference r names row r >> 1, complemented when r & 1, and row 0 is the constant true (so
+    r = 0 is true and r = 1 is false). `roots` maps names to references."""
+
+    bits: list[str]
+    var: list[int]
+    low: list[int]
+    high: list[int]
+    roots: dict[str, int]
 
 
 class Manager:
@@ -277,6 +291,46 @@ class Manager:
         if not isinstance(roots, dict):
             roots = {str(i): r for i, r in enumerate(roots)}
         return roots
+
+    def node_table(self, roots: Mapping[str, Node]) -> NodeTable:
+        """The nodes below several named roots as a table, children before parents (see
+        `NodeTable`); constant roots are the references 0 (true) and 1 (false)."""
+        rows: dict[int, int] = {}
+        table = NodeTable([], [], [], [], {})
+        bit_of: dict[str, int] = {}
+
+        def ref(u: Node) -> int:  # a plain recursion: depth is at most the number of bits
+            if u == self._bdd.true:
+                return 0
+            if u == self._bdd.false:
+                return 1
+            z = ~u if u.negated else u
+            key = int(z)
+            row = rows.get(key)
+            if row is None:
+                low, high = ref(z.low), ref(z.high)
+                table.var.append(bit_of.setdefault(z.var, len(bit_of)))
+                table.low.append(low)
+                table.high.append(high)
+                row = rows[key] = len(table.var)
+            return 2 * row + int(u.negated)
+
+        table.roots.update({name: ref(u) for name, u in roots.items()})
+        table.bits.extend(bit_of)
+        return table
+
+    def from_node_table(self, table: NodeTable) -> dict[str, Node]:
+        """The named roots of a `NodeTable` (its bits must be declared)."""
+        nodes = [self._bdd.true]
+        bits = [self._bdd.var(b) for b in table.bits]
+
+        def node(r: int) -> Node:
+            u = nodes[r >> 1]
+            return ~u if r & 1 else u
+
+        for v, low, high in zip(table.var, table.low, table.high, strict=True):
+            nodes.append(self._bdd.ite(bits[v], node(high), node(low)))
+        return {name: node(r) for name, r in table.roots.items()}
 
     def dump(self, path: str, roots: Mapping[str, Node]) -> None:
         """Write several named roots to a JSON file."""

@@ -1,8 +1,11 @@
-"""Save and load interfaces and controllers: one versioned, checksummed JSON file.
+"""Save and load interfaces and controllers: one versioned, checksummed, compact file.
 
-A file holds the BDD roots (CUDD's JSON dump, embedded), the spaces, names and precisions of the
-variables, the variable order, the library version, free-form metadata (how the abstraction was
-made: sampler, over-approximator, sound or empirical) and a SHA-256 checksum of all of that.
+A file holds the BDD roots (a compressed node table, `redax.bundle_format`), the spaces, names
+and precisions of the variables, the variable order, the library version, free-form metadata
+(how the abstraction was made: sampler, over-approximator, sound or empirical) and a SHA-256
+checksum of all of that. Files of format version 1 (one JSON document with dd's JSON dump
+inside, 10-20x larger and slower to load) still load, and `write_bundle(..., version=1)`
+writes them for earlier releases.
 Writing is atomic: the file is written beside its target (`.tmp-<pid>-*`, removed by
 `remove_stale_temporaries` once that process is gone) and moved over it in one `os.replace`.
 Loading works in a fresh process and a fresh manager, and names what is wrong with a bad file.
@@ -22,6 +25,7 @@ from typing import TYPE_CHECKING, Any, BinaryIO
 
 from redax.automaton import Automaton
 from redax.bdd import Manager, Node, split_bit
+from redax.bundle_format import MAGIC, VERSION, canonical, decode, encode, node_table
 from redax.controller import MemorylessController
 from redax.errors import PersistError
 from redax.interface import Interface
@@ -31,7 +35,6 @@ if TYPE_CHECKING:  # redax.memory imports (through the pipeline) redax.checkpoin
     from redax.memory import AutomatonController
 
 FORMAT = "redax"
-FORMAT_VERSION = 1
 
 
 # ------------------------------------------------------------------------------------ spaces
@@ -70,14 +73,6 @@ class Bundle:
     roots: dict[str, Node]
     variables: dict[str, Space]
     payload: dict[str, Any] = field(default_factory=dict)
-
-
-def _canonical(body: Mapping[str, Any]) -> str:
-    return json.dumps(body, sort_keys=True, separators=(",", ":"))
-
-
-def _checksum(body: Mapping[str, Any]) -> str:
-    return hashlib.sha256(_canonical(body).encode()).hexdigest()
 
 
 TEMP_PREFIX = ".tmp-"
@@ -137,50 +132,83 @@ def process_alive(pid: int) -> bool:
     return True
 
 
-def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle) -> None:
-    """Write a bundle atomically to `path` (nothing but that file is written)."""
+def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle, version: int = VERSION
+                 ) -> None:
+    """Write a bundle atomically to `path` (nothing but that file is written): the binary
+    format (version 2, `redax.bundle_format`), or with `version=1` the JSON of earlier
+    releases (which they can read)."""
     from redax import __version__
 
     if not bundle.roots:
         raise PersistError("nothing to save: a bundle needs at least one BDD root")
-    # dd cannot load a JSON dump with a constant root: constants are saved by value
-    constants = {k: r == mgr.true for k, r in bundle.roots.items()
-                 if r == mgr.true or r == mgr.false}
-    roots = {k: r for k, r in bundle.roots.items() if k not in constants}
-    bdd_text = mgr.dumps(roots) if roots else ""
+    if version not in (1, VERSION):
+        raise PersistError(f"cannot write format version {version!r}: 1 or {VERSION}")
     support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
                      key=mgr.level_of)
     body = {
         "format": FORMAT,
-        "format_version": FORMAT_VERSION,
         "library_version": __version__,
         "kind": bundle.kind,
         "variables": {n: space_to_dict(s) for n, s in bundle.variables.items()},
         "order": support,
         "payload": bundle.payload,
-        "bdd": bdd_text,
     }
-    if constants:
-        body["constants"] = constants
-    canon = _canonical(body).encode()  # serialized once: the checksum's text is the file's
-    checksum = hashlib.sha256(canon).hexdigest()
-    data = canon[:-1] + f',"checksum":"{checksum}"}}'.encode()
+    data = _json_file(mgr, bundle, body) if version == 1 else encode(
+        body, mgr.node_table(bundle.roots))
     atomic_write(path, lambda fh: fh.write(data), suffix=".redax")
 
 
+def _json_file(mgr: Manager, bundle: Bundle, body: dict[str, Any]) -> bytes:
+    """The bytes of a version 1 file: one JSON document, dd's JSON dump inside."""
+    # dd cannot load a JSON dump with a constant root: constants are saved by value
+    constants = {k: r == mgr.true for k, r in bundle.roots.items()
+                 if r == mgr.true or r == mgr.false}
+    roots = {k: r for k, r in bundle.roots.items() if k not in constants}
+    body = {**body, "format_version": 1, "bdd": mgr.dumps(roots) if roots else ""}
+    if constants:
+        body["constants"] = constants
+    canon = canonical(body)  # serialized once: the checksum's text is the file's
+    checksum = hashlib.sha256(canon).hexdigest()
+    return canon[:-1] + f',"checksum":"{checksum}"}}'.encode()
+
+
 def read_document(path: str | os.PathLike, kind: str | None = None) -> dict[str, Any]:
-    """The checked JSON document of a redax file: format, version, checksum and `kind`."""
+    """The checked header of a redax file: format, version, checksum and `kind` (a version 1
+    file's whole JSON document)."""
+    return _read(path, kind)[0]
+
+
+def _read(path: str | os.PathLike, kind: str | None) -> tuple[dict[str, Any], bytes | None]:
+    """The checked header and, in a binary file, the compressed nodes (None in version 1)."""
     path = os.fspath(path)
     try:
         with open(path, "rb") as fh:
             raw = fh.read()
     except OSError as exc:
         raise PersistError(f"cannot read {path!r}: {exc.strerror}") from exc
+    if raw.startswith(MAGIC):
+        doc, blob = decode(raw, path)
+    else:
+        doc, blob = _json_document(raw, path), None
+    if doc.get("format") != FORMAT:
+        raise PersistError(f"{path!r} is not a redax file (no 'format': 'redax' header)")
+    if doc.get("format_version") != (1 if blob is None else VERSION):
+        raise PersistError(
+            f"{path!r} has format version {doc.get('format_version')!r}; this redax reads "
+            f"version 1 (JSON) and version {VERSION} (binary)"
+        )
+    if kind is not None and doc.get("kind") != kind:
+        raise PersistError(f"{path!r} holds a {doc.get('kind')!r}, not a {kind!r}")
+    return doc, blob
+
+
+def _json_document(raw: bytes, path: str) -> dict[str, Any]:
+    """The checked JSON document of a version 1 file."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise PersistError(f"{path!r} is not a redax file: it holds binary data (byte "
-                           f"{exc.start} is not text), not the JSON of a redax file") from exc
+                           f"{exc.start} is not text) but not the redax header") from exc
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -190,16 +218,9 @@ def read_document(path: str | os.PathLike, kind: str | None = None) -> dict[str,
         ) from exc
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PersistError(f"{path!r} is not a redax file (no 'format': 'redax' header)")
-    if doc.get("format_version") != FORMAT_VERSION:
-        raise PersistError(
-            f"{path!r} has format version {doc.get('format_version')!r}; this redax reads "
-            f"version {FORMAT_VERSION}"
-        )
     checksum = doc.pop("checksum", None)
-    if checksum != _checksum(doc):
+    if doc.get("format_version") == 1 and checksum != hashlib.sha256(canonical(doc)).hexdigest():
         raise PersistError(f"{path!r} is corrupt: its checksum does not match its contents")
-    if kind is not None and doc.get("kind") != kind:
-        raise PersistError(f"{path!r} holds a {doc.get('kind')!r}, not a {kind!r}")
     return doc
 
 
@@ -207,20 +228,26 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
                 ) -> tuple[Manager, Bundle]:
     """Read a bundle (into `mgr`, or a fresh manager), checking format, version and checksum."""
     path = os.fspath(path)
-    doc = read_document(path, kind)
+    doc, blob = _read(path, kind)
     mgr = Manager() if mgr is None else mgr
     variables = {n: space_from_dict(d) for n, d in doc["variables"].items()}
     for n, s in variables.items():
         mgr.register(n, s)
     _declare_in_order(mgr, doc["order"])
+    try:
+        roots = _json_roots(mgr, doc) if blob is None else mgr.from_node_table(
+            node_table(doc, blob))
+    except Exception as exc:  # noqa: BLE001 - dd and zlib raise several types on bad input
+        raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})") from exc
+    return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
+
+
+def _json_roots(mgr: Manager, doc: Mapping[str, Any]) -> dict[str, Node]:
+    """The roots of a version 1 document: constants by value, the others in dd's JSON dump."""
     roots = {k: mgr.true if v else mgr.false for k, v in doc.get("constants", {}).items()}
     if doc["bdd"]:
-        try:
-            roots.update(mgr.loads(str(doc["bdd"])))
-        except Exception as exc:  # noqa: BLE001 - dd raises several types on bad input
-            raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})"
-                               ) from exc
-    return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
+        roots.update(mgr.loads(str(doc["bdd"])))
+    return roots
 
 
 def _declare_in_order(mgr: Manager, order: list[str]) -> None:

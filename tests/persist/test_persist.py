@@ -9,15 +9,19 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from controllers import ControllerPolicy
 from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
 from redax.examples import dubins_problem, dubins_sound
+from redax.bundle_format import MAGIC
 from redax.persist import (
     Bundle,
     load_controller,
     load_interface,
     read_bundle,
+    read_document,
     save_controller,
     save_interface,
     write_bundle,
@@ -26,6 +30,7 @@ from redax.pipeline import abstract_problem, synthesize
 from redax.samplers import Exhaustive
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 
 
 @pytest.fixture(scope="module")
@@ -127,19 +132,38 @@ def test_truncated_file_is_rejected(tmp_path):
     f = _sample_interface(Manager())
     path = tmp_path / "f.redax"
     save_interface(path, f)
-    text = path.read_text()
-    path.write_text(text[: len(text) // 3])
-    with pytest.raises(PersistError, match="truncated or corrupt"):
-        load_interface(path)
+    raw = path.read_bytes()
+    for cut in (len(raw) // 3, len(raw) - 5):
+        path.write_bytes(raw[:cut])
+        with pytest.raises(PersistError, match="truncated"):
+            load_interface(path)
+
+
+def _header(path) -> tuple[dict, bytes]:
+    """The JSON header of a binary file and the rest (the compressed nodes)."""
+    raw = path.read_bytes()
+    size = int.from_bytes(raw[8:16], "little")
+    return json.loads(raw[16:16 + size]), raw[16 + size:]
+
+
+def _write_header(path, doc: dict, blob: bytes) -> None:
+    head = json.dumps(doc).encode()
+    path.write_bytes(MAGIC + len(head).to_bytes(8, "little") + head + blob)
 
 
 def test_corrupt_file_is_rejected_by_its_checksum(tmp_path):
     f = _sample_interface(Manager())
     path = tmp_path / "f.redax"
     save_interface(path, f)
-    doc = json.loads(path.read_text())
+    doc, blob = _header(path)
     doc["variables"]["x"]["ub"] = 32.0
-    path.write_text(json.dumps(doc))
+    _write_header(path, doc, blob)
+    with pytest.raises(PersistError, match="checksum"):
+        load_interface(path)
+    save_interface(path, f)
+    raw = bytearray(path.read_bytes())
+    raw[-3] ^= 0xFF  # one byte of the nodes
+    path.write_bytes(bytes(raw))
     with pytest.raises(PersistError, match="checksum"):
         load_interface(path)
 
@@ -150,9 +174,9 @@ def test_incompatible_files_are_rejected(tmp_path, dubins_controller):
     save_controller(path, ctrl)
     with pytest.raises(PersistError, match="holds a 'controller', not a 'interface'"):
         load_interface(path)
-    doc = json.loads(path.read_text())
+    doc, blob = _header(path)
     doc["format_version"] = 99
-    path.write_text(json.dumps(doc))
+    _write_header(path, doc, blob)
     with pytest.raises(PersistError, match="format version 99"):
         load_controller(path)
     other = tmp_path / "other.json"
@@ -161,6 +185,59 @@ def test_incompatible_files_are_rejected(tmp_path, dubins_controller):
         load_controller(other)
     with pytest.raises(PersistError, match="cannot read"):
         load_controller(tmp_path / "missing.redax")
+
+
+def test_files_of_the_json_format_still_load(tmp_path, dubins_controller):
+    """`dubins5_format1.redax` was written by the JSON writer of format version 1 (redax
+    0.1.0 before the binary format) for the same 5-bit controller as the fixture."""
+    _, ctrl = dubins_controller
+    old = load_controller(os.path.join(DATA, "dubins5_format1.redax"))
+    assert old.meta["env_id"] == "redax/Dubins-v0"
+    assert np.array_equal(old.allowed_table(), ctrl.allowed_table())
+    assert np.array_equal(old.level_table(), ctrl.level_table())
+    assert (old.kind, old.prec, old.states) == (ctrl.kind, ctrl.prec, ctrl.states)
+    for version in (1, 2):  # and both formats are written from the same bundle
+        path = tmp_path / f"v{version}.redax"
+        mgr, b = read_bundle(os.path.join(DATA, "dubins5_format1.redax"))
+        write_bundle(path, mgr, b, version=version)
+        assert read_document(path)["format_version"] == version
+        again = load_controller(path)
+        assert np.array_equal(again.allowed_table(), ctrl.allowed_table())
+    assert os.path.getsize(tmp_path / "v2.redax") * 10 < os.path.getsize(tmp_path / "v1.redax")
+
+
+def test_constant_roots_round_trip_in_both_formats(tmp_path):
+    mgr = Manager()
+    f = _sample_interface(mgr)
+    for version in (1, 2):
+        path = tmp_path / f"c{version}.redax"
+        write_bundle(path, mgr, Bundle("interface-set", {"t": mgr.true, "f": mgr.false,
+                                                         "g": f.pred}, f.vars), version)
+        fresh, b = read_bundle(path)
+        assert b.roots["t"] == fresh.true and b.roots["f"] == fresh.false
+        assert read_bundle(path, mgr)[1].roots["g"] == f.pred
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.lists(st.booleans(), min_size=4, max_size=4), max_size=12))
+def test_node_tables_give_back_the_same_functions(rows):
+    """`from_node_table(node_table(r)) == r` in the same manager, and the same truth table in
+    a fresh one, for any set of 4-bit assignments (any Boolean function of 4 bits)."""
+    mgr, fresh = Manager(), Manager()
+    for m in (mgr, fresh):
+        m.register("a", DynamicCover(0.0, 1.0))
+        m.declare("a", bits=4)
+    bits = mgr.bits("a")
+    u = mgr.false
+    for row in rows:
+        u |= mgr.cube(dict(zip(bits, row, strict=True)))
+    roots = {"u": u, "not_u": ~u, "t": mgr.true}
+    table = mgr.node_table(roots)
+    assert mgr.from_node_table(table) == roots
+    back = fresh.from_node_table(table)["u"]
+    assert fresh.count(back, 4) == mgr.count(u, 4) == len({tuple(r) for r in rows})
+    for row in rows:
+        assert back & fresh.cube(dict(zip(bits, row, strict=True))) != fresh.false
 
 
 def test_saving_is_atomic(tmp_path, monkeypatch):
