@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 
 from controllers import ControllerPolicy
 from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
-from redax.examples import dubins_problem, dubins_sound
 from redax.bundle_format import MAGIC
+from redax.examples import dubins_problem, dubins_sound
 from redax.persist import (
     Bundle,
     load_controller,

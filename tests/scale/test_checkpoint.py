@@ -91,7 +91,7 @@ def test_resumed_safety_game_and_wrong_kind(tmp_path) -> None:
     assert again.controller.allowed == full.controller.allowed
     with pytest.raises(SynthesisError, match="safety game"):
         ReachGame(pre, safe).run(progress=False, resume=path)
-    path.write_text(path.read_text()[:-40])
+    path.write_bytes(path.read_bytes()[:-40])
     with pytest.raises(PersistError):
         SafetyGame(pre, safe).run(progress=False, resume=path)
 
