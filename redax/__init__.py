@@ -22,9 +22,11 @@ from redax.errors import (
     SynthesisError,
     UnknownVariableError,
 )
+from redax.export_c import export_c
 from redax.grids import grid_cover, scots_points
 from redax.interface import Interface
 from redax.interval import Interval
+from redax.lookup_table import LookupTable, export_npz, lookup_table
 from redax.memory import AutomatonController
 from redax.objectives import ObjectiveResult, solve
 from redax.omega import BuchiGame, CoBuchiGame
@@ -107,4 +109,5 @@ __all__ = [
     "synthesize",
     "BlackBox", "Component", "Control", "Enclosure", "ODE", "Reach", "ReachAndStay", "Safety",
     "Solution", "State", "build_problem", "grid_cover", "scots_points", "synthesize_controller",
+    "LookupTable", "export_c", "export_npz", "lookup_table",
 ]

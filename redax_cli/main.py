@@ -3,6 +3,7 @@
     redax dubins [flags]      synthesize-then-rollout the Dubins vehicle
     redax lander [flags]      the same for the pymunk lunar lander
     redax rollout FILE        replay a saved controller (winning starts, resets, a GIF)
+    redax export FILE         a saved controller as a numpy lookup table (.npz) or C source
     redax patrol [flags]      Dubins patrol of two regions around an obstacle (Büchi)
     redax sequence [flags]    Dubins visit of three regions in order (reach on a product)
     redax pendulum [flags]    Gymnasium's Pendulum-v1: swing up and stay upright
@@ -19,8 +20,9 @@ import sys
 from redax_cli.exits import run_main
 
 COMMANDS = {"dubins": "redax_cli.dubins", "lander": "redax_cli.lander",
-            "rollout": "redax_cli.rollout", "patrol": "redax_cli.patrol",
-            "sequence": "redax_cli.sequence", "pendulum": "redax_cli.pendulum",
+            "rollout": "redax_cli.rollout", "export": "redax_cli.export",
+            "patrol": "redax_cli.patrol", "sequence": "redax_cli.sequence",
+            "pendulum": "redax_cli.pendulum",
             "mountain-car": "redax_cli.mountain_car"}
 """Each subcommand and the module whose `main(argv)` runs it."""
 

@@ -1,0 +1,47 @@
+"""Export a saved controller for use outside Python: a numpy lookup table, C source, or both.
+
+    redax export controller.redax --npz table.npz          # grid + allowed-input bitmasks
+    redax export controller.redax --c out/ --name dubins   # out/dubins.h and out/dubins.c
+
+The `.npz` loads with numpy alone; the C is C99 with `NAME_allowed(x)` and `NAME_pick(x)`.
+docs/export.md describes both. The grid must have at most --max-cells cells.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from redax.dense import MAX_CELLS
+from redax.export_c import export_c
+from redax.lookup_table import export_npz
+from redax.persist import load_controller
+from redax_cli.flags import whole
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("controller", help="a controller file (controller.redax)")
+    p.add_argument("--npz", default=None, help="write the lookup table to this .npz file")
+    p.add_argument("--c", dest="c_folder", default=None,
+                   help="write NAME.h and NAME.c into this folder")
+    p.add_argument("--name", default="redax_controller",
+                   help="the C file names and identifier prefix (default: redax_controller)")
+    p.add_argument("--max-cells", type=whole(1), default=MAX_CELLS,
+                   help=f"largest state grid exported (default: {MAX_CELLS})")
+    args = p.parse_args(argv)
+    if args.npz is None and args.c_folder is None:
+        p.error("nothing to export: give --npz FILE, --c FOLDER or both")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    controller = load_controller(args.controller)
+    if args.npz is not None:
+        table = export_npz(controller, args.npz, args.max_cells)
+        print(f"wrote {args.npz}: {len(table.mask):,} cells x {len(table.inputs)} inputs")
+    if args.c_folder is not None:
+        for path in export_c(controller, args.c_folder, args.name, args.max_cells):
+            print(f"wrote {path}")
+    return 0
