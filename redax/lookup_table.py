@@ -21,6 +21,7 @@ import numpy as np
 from redax.controller import MemorylessController
 from redax.dense import MAX_CELLS
 from redax.errors import ControllerError
+from redax.persist import atomic_write
 from redax.spaces import DynamicCover, FixedCover
 
 FORMAT = "redax-lookup-table"
@@ -76,9 +77,10 @@ def lookup_table(controller: MemorylessController, max_cells: int = MAX_CELLS) -
 
 def export_npz(controller: MemorylessController, path: str | os.PathLike,
                max_cells: int = MAX_CELLS) -> LookupTable:
-    """Write the lookup table of a controller to `path` (`.npz`, compressed; arrays named as
-    the fields of `LookupTable`, plus `format` and `version`) and return it."""
+    """Write the lookup table of a controller to `path` atomically (a compressed `.npz`, its
+    arrays named as the fields of `LookupTable`, plus `format` and `version`); return it."""
     table = lookup_table(controller, max_cells)
     arrays = {k: np.asarray(v) for k, v in table.__dict__.items()}
-    np.savez_compressed(path, format=np.array(FORMAT), version=np.array(VERSION), **arrays)
+    atomic_write(path, lambda fh: np.savez_compressed(
+        fh, format=np.array(FORMAT), version=np.array(VERSION), **arrays), suffix=".npz")
     return table
