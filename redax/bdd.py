@@ -4,19 +4,31 @@ A variable `x` of a cover space is the bit-vector `x_0 ... x_{n-1}`, most signif
 Bits are declared on demand; `declare("x", "x_next", bits=7)` interleaves the bits of the names it
 is given (x_0, x_next_0, x_1, x_next_1, ...), which is the order relational products want.
 
-`dd.cudd` is the backend by default; where CUDD cannot be imported, `dd.autoref` (pure Python,
-several times slower) is used with a warning. Dynamic reordering is off unless asked for.
+Three engines answer the same calls: `dd.cudd` (CUDD, the default), `dd.autoref` (pure Python,
+several times slower; used with a warning where CUDD cannot be imported) and `oxidd` (the optional
+extra `redax[oxidd]`, multi-threaded; adapter in `redax.oxidd_engine`). `Manager()` takes its
+engine from the environment variable `REDAX_BDD_ENGINE` (`cudd`, `autoref` or `oxidd`) and the
+oxidd thread count from `REDAX_BDD_THREADS`, so one switch runs a whole program or test suite on
+another engine. Files written on one engine load on the others. Dynamic reordering is off unless
+asked for (CUDD and autoref only).
 """
 
 from __future__ import annotations
 
 import io
+import os
 import re
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
-from redax.errors import BDDMemoryError, SignatureMismatchError, SpaceError, UnknownVariableError
+from redax.errors import (
+    BDDMemoryError,
+    EngineError,
+    SignatureMismatchError,
+    SpaceError,
+    UnknownVariableError,
+)
 
 try:  # pragma: no branch - depends on the platform's wheels
     import dd.cudd as _cudd
@@ -25,7 +37,25 @@ except ImportError:  # pragma: no cover - CUDD wheels exist for CPython 3.11-3.1
 import dd.autoref as _autoref
 
 Node = Any
-"""A BDD node of the active backend (`dd.cudd.Function` or `dd.autoref.Function`)."""
+"""A BDD node of the active backend (`dd.cudd.Function`, `dd.autoref.Function` or
+`redax.oxidd_engine.OxNode`)."""
+
+ENGINES = ("cudd", "autoref", "oxidd")
+ENGINE_VARIABLE = "REDAX_BDD_ENGINE"
+THREADS_VARIABLE = "REDAX_BDD_THREADS"
+
+
+def default_engine() -> str:
+    """The engine `Manager()` uses: `$REDAX_BDD_ENGINE`, or `cudd`."""
+    return os.environ.get(ENGINE_VARIABLE, "").strip() or "cudd"
+
+
+def _default_threads() -> int:
+    text = os.environ.get(THREADS_VARIABLE, "").strip() or "1"
+    try:
+        return int(text)
+    except ValueError:
+        raise EngineError(f"{THREADS_VARIABLE}={text!r} is not a thread count") from None
 
 _BIT = re.compile(r"^(?P<var>.+)_(?P<idx>\d+)$")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -49,20 +79,25 @@ class Manager:
 
     Parameters
     ----------
-    backend: ``"cudd"`` (default; falls back to ``"autoref"`` with a warning) or ``"autoref"``.
-    max_memory: hard cap in bytes on CUDD's memory; past it operations raise `BDDMemoryError`.
-    reordering: enable CUDD's dynamic variable reordering (off by default: set the order instead).
+    backend: ``"cudd"``, ``"autoref"`` or ``"oxidd"``; None (default) reads `REDAX_BDD_ENGINE`
+        (unset: ``"cudd"``, which falls back to ``"autoref"`` with a warning).
+    max_memory: hard cap in bytes on the engine's memory; past it operations raise
+        `BDDMemoryError` (not enforced on autoref).
+    reordering: enable dynamic variable reordering (off by default: set the order instead).
+    threads: oxidd's worker threads (None: `REDAX_BDD_THREADS`, or 1); other engines use one.
     """
 
     def __init__(
         self,
-        backend: str = "cudd",
+        backend: str | None = None,
         *,
         max_memory: int | None = None,
         reordering: bool = False,
+        threads: int | None = None,
     ) -> None:
-        if backend not in ("cudd", "autoref"):
-            raise ValueError(f"unknown BDD backend {backend!r}; use 'cudd' or 'autoref'")
+        backend = default_engine() if backend is None else backend
+        if backend not in ENGINES:
+            raise EngineError(f"unknown BDD backend {backend!r}; use one of {', '.join(ENGINES)}")
         if backend == "cudd" and _cudd is None:  # pragma: no cover
             warnings.warn(
                 "dd.cudd is not available on this platform; falling back to dd.autoref "
@@ -71,8 +106,20 @@ class Manager:
                 stacklevel=2,
             )
             backend = "autoref"
+        if max_memory is not None and max_memory <= 0:
+            raise EngineError(f"max_memory must be positive, got {max_memory}")
         self.backend = backend
-        self._bdd = _cudd.BDD() if backend == "cudd" else _autoref.BDD()
+        self.threads = 1
+        if backend == "oxidd":
+            try:
+                from redax.oxidd_engine import OxiddBDD
+            except ImportError:
+                raise EngineError("the oxidd engine needs the optional extra: "
+                                  "pip install 'redax[oxidd]'") from None
+            self.threads = _default_threads() if threads is None else threads
+            self._bdd = OxiddBDD(threads=self.threads, max_memory=max_memory)
+        else:
+            self._bdd = _cudd.BDD() if backend == "cudd" else _autoref.BDD()
         self._bdd.configure(reordering=reordering)
         if max_memory is not None:
             self.set_max_memory(max_memory)
@@ -82,10 +129,11 @@ class Manager:
 
     # ------------------------------------------------------------------ settings
     def set_max_memory(self, max_memory: int) -> None:
-        """Cap CUDD's memory at `max_memory` bytes (CUDD only)."""
+        """Cap the engine's memory at `max_memory` bytes (CUDD and oxidd; on oxidd a cap lowered
+        after construction is checked every few hundred operations, not inside one)."""
         if max_memory <= 0:
-            raise ValueError(f"max_memory must be positive, got {max_memory}")
-        if self.backend == "cudd":
+            raise EngineError(f"max_memory must be positive, got {max_memory}")
+        if self.backend != "autoref":
             self._bdd.configure(max_memory=int(max_memory))
         self.max_memory = int(max_memory)
 
@@ -94,8 +142,13 @@ class Manager:
         self._bdd.configure(reordering=bool(enabled))
 
     def reorder(self, order: Mapping[str, int] | None = None) -> None:
-        """Reorder the bits to the levels in `order` (bit name -> level), or sift once if None."""
-        if self.backend == "cudd":
+        """Reorder the bits to the levels in `order` (bit name -> level), or sift once if None
+        (sifting: CUDD and autoref only)."""
+        if self.backend == "oxidd":
+            if order is None:
+                raise EngineError("oxidd cannot sift: give the order (bit name -> level)")
+            self._bdd.reorder(dict(order))
+        elif self.backend == "cudd":
             _cudd.reorder(self._bdd, None if order is None else dict(order))
         else:
             _autoref.reorder(self._bdd, None if order is None else dict(order))
@@ -208,6 +261,8 @@ class Manager:
             return u & v
         if self.backend == "cudd":
             return _cudd.and_exists(u, v, bits)
+        if self.backend == "oxidd":
+            return self._bdd.and_exists(u, v, bits)
         return self._bdd.exist(bits, u & v)
 
     def ite(self, c: Node, t: Node, e: Node) -> Node:
@@ -225,6 +280,24 @@ class Manager:
     def support(self, u: Node) -> set[str]:
         """The bits a BDD depends on."""
         return set(self._bdd.support(u))
+
+    def precision(self, u: Node, prec: Mapping[str, int] | None = None) -> dict[str, int]:
+        """How many leading bits of each variable `u` reads, at least `prec`.
+
+        Without `prec`: `{v: 1 + max k}` over the bits `v_k` in `u`'s support. With `prec`: for
+        each of its variables `v`, `max(prec[v], that depth)` (other variables are ignored)."""
+        if prec is not None and self.backend == "oxidd":
+            beyond = {v: self.bits(v)[p:] for v, p in prec.items() if v in self._spaces}
+            if not any(self._bdd.reads_any(u, bits) for bits in beyond.values()):
+                return dict(prec)  # the common case, without a traversal of u
+        depth: dict[str, int] = {}
+        for b in self.support(u):
+            v, k = split_bit(b)
+            if prec is None or v in prec:
+                depth[v] = max(depth.get(v, 0), k + 1)
+        if prec is None:
+            return depth
+        return {v: max(p, depth.get(v, 0)) for v, p in prec.items()}
 
     def count(self, u: Node, nvars: int) -> int:
         """Number of satisfying assignments over `nvars` bits (u's support must fit in them)."""
@@ -250,7 +323,9 @@ class Manager:
         return len(self._bdd)
 
     def memory_in_use(self) -> int:
-        """Bytes CUDD has allocated (0 on the autoref backend)."""
+        """Bytes the engine has allocated (oxidd: an estimate from its node count; autoref: 0)."""
+        if self.backend == "oxidd":
+            return self._bdd.memory()
         if self.backend != "cudd":
             return 0
         with warnings.catch_warnings():  # dd warns that 'mem' is in bytes since 0.5.7
@@ -263,6 +338,8 @@ class Manager:
         dd's own `dump` keeps its visited set in a `shelve` database on disk (a folder beside
         the process, 15x slower than the traversal); the same traversal with an in-memory set
         writes the same text, and nothing to disk."""
+        if self.backend == "oxidd":
+            return self._bdd.dumps(roots)
         from dd import _copy
 
         buf = io.StringIO()
@@ -270,7 +347,9 @@ class Manager:
         return buf.getvalue()
 
     def loads(self, text: str) -> dict[str, Node]:
-        """Named roots from the text of `dumps` (declares missing bits)."""
+        """Named roots from the text of `dumps` of any engine (declares missing bits)."""
+        if self.backend == "oxidd":
+            return self._bdd.loads(text)
         from dd import _copy
 
         roots = _copy._load_json(io.StringIO(text), self._bdd, False, {})
@@ -290,17 +369,15 @@ class Manager:
 
     @property
     def raw(self) -> Any:
-        """The underlying `dd` manager, for backend-specific tuning only."""
+        """The underlying engine manager, for backend-specific tuning only."""
         return self._bdd
 
 
-
-
 def is_memory_error(exc: BaseException) -> bool:
-    """Whether an exception raised inside CUDD means the memory cap was hit.
+    """Whether an exception raised inside the BDD engine means the memory cap was hit.
 
     Past `max_memory` CUDD returns NULL nodes, which dd.cudd reports as a ValueError about a
-    `NULL` pointer; the manager stays usable.
+    `NULL` pointer; oxidd's adapter raises `BDDMemoryError`. The manager stays usable.
     """
     if isinstance(exc, MemoryError | BDDMemoryError):
         return True

@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from redax.bdd import Node, split_bit
+from redax.bdd import Node
 from redax.errors import PrecisionError, SynthesisError
 from redax.interface import Interface
 from redax.ops import coarsen
@@ -69,11 +69,7 @@ class CoarseningPre(Predecessor):
         self.last_coarsened = False
 
     def _sink(self, z: Node) -> Interface:
-        prec = dict(self.prec)
-        for b in self.mgr.support(z):
-            var, k = split_bit(b)
-            if var in prec:
-                prec[var] = max(prec[var], k + 1)
+        prec = self.mgr.precision(z, self.prec)
         return Interface._make(self.mgr, self.state_spaces, {}, z,
                                {x: prec[x] for x in self.state_spaces})
 

@@ -43,7 +43,7 @@ class PrecisionError(RedaxError, ValueError):
 
 
 class BDDMemoryError(RedaxError, MemoryError):
-    """CUDD exceeded the memory cap configured on the manager."""
+    """The BDD engine exceeded the memory cap configured on the manager."""
 
 
 class SynthesisError(RedaxError, ValueError):
@@ -64,3 +64,7 @@ class RunFolderError(RedaxError, RuntimeError):
 
 class SizeError(RedaxError, ValueError):
     """A dense array (a list of samples, a table of cells) too large to allocate or index."""
+
+
+class EngineError(RedaxError, ValueError):
+    """A BDD engine that is unknown or not installed, or asked for what it does not offer."""

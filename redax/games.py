@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from redax.bdd import Node, is_memory_error, split_bit
+from redax.bdd import Node, is_memory_error
 from redax.controller import MemorylessController
 from redax.errors import SignatureMismatchError, SynthesisError, UnknownVariableError
 from redax.interface import Interface
@@ -101,11 +101,7 @@ class _Game:
 
     # ------------------------------------------------------------------ the loop
     def _sink(self, z: Node) -> Interface:
-        prec = dict(self.prec)
-        for b in self.mgr.support(z):
-            x, k = split_bit(b)
-            prec[x] = max(prec[x], k + 1)
-        return Interface._make(self.mgr, self.states, {}, z, prec)
+        return Interface._make(self.mgr, self.states, {}, z, self.mgr.precision(z, self.prec))
 
     def run(self, steps: int | None = None, progress: bool = True,
             callback: Callable[[IterationRecord], None] | None = None,
@@ -232,10 +228,7 @@ class _Game:
                        ) -> MemorylessController:
         prec = dict(self.prec)
         for node in (allowed, *levels):
-            for b in self.mgr.support(node):
-                v, k = split_bit(b)
-                if v in prec:
-                    prec[v] = max(prec[v], k + 1)
+            prec = self.mgr.precision(node, prec)
         prec.update({u: self.cpre.prec[u] for u in self.cpre.control})
         return MemorylessController(self.mgr, self.states, self.cpre.control_spaces, prec,
                                     allowed, levels, self.kind, sound)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from redax.bdd import Manager, Node, split_bit
+from redax.bdd import Manager, Node, bit_name
 from redax.errors import (
     NotASinkError,
     PrecisionError,
@@ -73,16 +73,13 @@ class Interface:
             raise UnknownVariableError(
                 f"precision given for {sorted(unknown)}, which are not variables of the interface"
             )
-        support = mgr.support(pred)
-        depth: dict[str, int] = {}
-        for b in support:
-            var, k = split_bit(b)
+        depth = mgr.precision(pred)
+        for var, d in depth.items():
             if var not in inputs and var not in outputs:
                 raise UnknownVariableError(
-                    f"the predicate depends on bit {b!r} of {var!r}, which is not in the signature "
-                    f"(inputs {sorted(inputs)}, outputs {sorted(outputs)})"
+                    f"the predicate depends on bit {bit_name(var, d - 1)!r} of {var!r}, which is "
+                    f"not in the signature (inputs {sorted(inputs)}, outputs {sorted(outputs)})"
                 )
-            depth[var] = max(depth.get(var, 0), k + 1)
         prec: dict[str, int] = {}
         for name, space in {**inputs, **outputs}.items():
             if space.num_bits is not None:

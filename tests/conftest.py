@@ -2,6 +2,11 @@
 
 Hypothesis strategies for random spaces, signatures and interfaces live in `tests/strategies.py`
 (`from strategies import interfaces, signatures, ...`).
+
+The BDD engine of every `Manager()` in the suite (and in the scripts it runs) is one switch:
+`--bdd-engine=oxidd` on the command line, or `REDAX_BDD_ENGINE=oxidd` in the environment
+(`cudd` by default; `autoref` and `oxidd` are the others). The core tests run on that engine and
+on `autoref` as well (tests/core/conftest.py).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from redax import Manager
+from redax.bdd import ENGINE_VARIABLE, ENGINES, default_engine
 
 # BDD work makes examples uneven in time: no per-example deadline; CI-sized example counts.
 settings.register_profile(
@@ -21,7 +27,30 @@ settings.register_profile("thorough", deadline=None, max_examples=500)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--bdd-engine", choices=ENGINES, default=None,
+                     help=f"BDD engine of every Manager() (default: ${ENGINE_VARIABLE} or cudd)")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    engine = config.getoption("--bdd-engine")
+    if engine is not None:
+        os.environ[ENGINE_VARIABLE] = engine
+    if default_engine() == "oxidd":
+        pytest.importorskip("oxidd", reason="--bdd-engine=oxidd needs the extra redax[oxidd]")
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    return f"BDD engine: {default_engine()}"
+
+
+@pytest.fixture
+def engine() -> str:
+    """The name of the engine `Manager()` makes."""
+    return default_engine()
+
+
 @pytest.fixture
 def mgr() -> Manager:
-    """A fresh CUDD manager (no dynamic reordering)."""
+    """A fresh manager on the suite's engine (no dynamic reordering)."""
     return Manager()

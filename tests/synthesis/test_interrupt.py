@@ -85,7 +85,7 @@ class _ExplodingPre(ControlPre):
         self.calls += 1
         if self.calls == self.boom:
             mgr, rng = self.mgr, random.Random(0)
-            mgr.set_max_memory(int(mgr.raw.statistics()["mem"]) + (4 << 20))
+            mgr.set_max_memory(mgr.memory_in_use() + (4 << 20))
             acc = mgr.false
             try:
                 for _ in range(200_000):
