@@ -393,6 +393,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     bits = {a.name: a.bits for a in (*ins, *outs)}
     iface = Interface(mgr, {a.name: a.space for a in ins}, {a.name: a.space for a in outs},
                       pred, bits, meta={**samples.meta, "merge": method})
+    iface.meta["transitions"] = mgr.count(iface.pred, len(iface.bits_of(iface.vars)))
     if conflict:
         if check:
             raise NotRefinableError(
@@ -411,8 +412,8 @@ def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler
              ) -> Interface:
     """Sample `system` as `spec` says and merge the samples by shared refinement.
 
-    `meta` of the result records the sampler, the over-approximator, whether it is `sound`, and
-    the sample counts. Refining the result with more samples (`|`) only moves it up the
+    `meta` of the result records the sampler, the over-approximator, whether it is `sound`, the
+    sample counts and the transitions (pairs of an input cell and an output cell). Refining the result with more samples (`|`) only moves it up the
     refinement order (anytime). `checkpoint`: see `sample`.
     """
     s = sample(spec, system, sampler, overapprox, executor=executor, chunk_size=chunk_size,

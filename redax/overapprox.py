@@ -73,6 +73,23 @@ def _expm(m: np.ndarray, terms: int = 18) -> np.ndarray:
     return out
 
 
+def _expm_distinct(m: np.ndarray) -> np.ndarray:
+    """`_expm` of a batch (N, d, d), computed once per distinct matrix (a growth matrix that
+    depends on the control only repeats over every state box). Matrices are grouped by a
+    random linear hash of their bits, checked exactly (the void-key sort is the fallback)."""
+    flat = np.ascontiguousarray(m, dtype=float).reshape(len(m), -1)
+    weights = np.random.default_rng(0).integers(1, 2**62, flat.shape[1], dtype=np.int64) | 1
+    with np.errstate(over="ignore"):
+        keys = (flat.view(np.int64) * weights).sum(axis=1)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if not np.array_equal(flat[first][inverse], flat):  # a hash collision: sort the bytes
+        rows = flat.view(np.dtype((np.void, flat.itemsize * flat.shape[1]))).ravel()
+        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1)
+    return _expm(m[first])[inverse]
+
+
 def _rk4(f: Callable, x: np.ndarray, u: np.ndarray, h: float, n: int) -> np.ndarray:
     for _ in range(n):
         k1 = f(x, u)
@@ -108,7 +125,7 @@ class GrowthBound:
             growth = np.broadcast_to(growth, (len(lo), d, d))
         if growth.shape != (len(lo), d, d):
             raise SpaceError(f"L(u) must have shape ({len(lo)}, {d}, {d}), got {growth.shape}")
-        step = _expm(growth * self.tau)
+        step = _expm_distinct(growth * self.tau)
         for _ in range(period):
             c = _rk4(self.f, c, u, self.tau / self.substeps, self.substeps)
             r = np.einsum("nij,nj->ni", step, r)

@@ -313,3 +313,18 @@ def test_specs_that_do_not_match_the_system_are_refused():
     a = sample(narrow, DubinsModel(), Exhaustive(), box)
     b = sample(spec, DubinsModel(), Exhaustive(), box)
     assert np.array_equal(a.out_lo, b.out_lo) and np.array_equal(a.out_hi, b.out_hi)
+
+
+def test_growth_bound_exponentials_are_computed_once_per_distinct_matrix():
+    from redax.overapprox import _expm_distinct
+
+    rng = np.random.default_rng(5)
+    distinct = rng.normal(size=(7, 3, 3)) * 0.4
+    pick = rng.integers(0, 7, 5000)
+    batch = distinct[pick]
+    batch[::2] = -batch[::2]  # 14 distinct matrices, -0.0 and 0.0 alike
+    got = _expm_distinct(batch)
+    for k in (0, 1, 2, 4999):
+        np.testing.assert_allclose(got[k], _expm(batch[k]), rtol=1e-13, atol=1e-15)
+    same = (pick == pick[0]) & (np.arange(5000) % 2 == 0)  # the rows equal to batch[0]
+    assert same.sum() > 100 and np.all(got[same] == got[0])
