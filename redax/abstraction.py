@@ -413,8 +413,9 @@ def abstract(mgr: Manager, spec: InterfaceSpec, system: System, sampler: Sampler
     """Sample `system` as `spec` says and merge the samples by shared refinement.
 
     `meta` of the result records the sampler, the over-approximator, whether it is `sound`, the
-    sample counts and the transitions (pairs of an input cell and an output cell). Refining the result with more samples (`|`) only moves it up the
-    refinement order (anytime). `checkpoint`: see `sample`.
+    sample counts and the transitions (pairs of an input cell and an output cell). Refining the
+    result with more samples (`|`) only moves it up the refinement order (anytime).
+    `checkpoint`: see `sample`.
     """
     s = sample(spec, system, sampler, overapprox, executor=executor, chunk_size=chunk_size,
                seed=seed, progress=progress, checkpoint=checkpoint)

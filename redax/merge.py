@@ -7,9 +7,10 @@ product of output index ranges. Their shared refinement is
 
 - `merge_tree` builds it with two balanced trees of BDD operations over memoized range BDDs.
 - `merge_table` computes, per fine input cell, the intersection of the output ranges of the
-  samples that cover it in numpy (`np.maximum.at` / `np.minimum.at`), then builds the BDD from
-  that table bottom-up by Shannon expansion over the input bits in level order, one `ite` per
-  distinct sub-table (a multi-terminal diagram whose leaves are output range BDDs).
+  samples that cover it in numpy (`np.maximum.at` / `np.minimum.at`), then, per output, builds
+  the BDD of that output's table bottom-up by Shannon expansion over the input bits, one `ite`
+  per distinct sub-table (a multi-terminal diagram whose leaves are range BDDs of that output),
+  and conjoins the outputs' BDDs.
 
 Both give the same BDD (BDDs are canonical). A fine cell whose covering samples have disjoint
 output ranges (shared refinability fails: an unsound over-approximation) blocks; both report
@@ -240,10 +241,33 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[n
     return t.transpose(order).reshape(-1), [bits[k] for k in order]
 
 
+def _expand(mgr: Manager, ins: Sequence[Axis], leaves: np.ndarray, nodes: list[Node]) -> Node:
+    """The BDD of a table over the fine input cells whose entries index `nodes`: Shannon
+    expansion bottom-up, one `ite` per distinct sub-table of each level."""
+    table, bits = _code_order(mgr, ins, leaves)
+    ite = mgr.raw.ite  # the hot loop: one call per distinct sub-table
+    for bit in reversed(bits):  # Shannon expansion on the last axis
+        pairs = table.reshape(-1, 2)
+        key = pairs[:, 0] * len(nodes) + pairs[:, 1]
+        uniq, inverse = np.unique(key, return_inverse=True)
+        var = mgr.var(bit)
+        low, high = (uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist()
+        nodes = [nodes[a] if a == b else ite(var, nodes[b], nodes[a])
+                 for a, b in zip(low, high, strict=True)]
+        table = inverse.reshape(-1)
+    return nodes[int(table[0])]
+
+
 def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: np.ndarray,
                 in_hi: np.ndarray, out_lo: np.ndarray, out_hi: np.ndarray
                 ) -> tuple[Node, bool]:
-    """The same BDD as `merge_tree`, through a table over the fine input cells."""
+    """The same BDD as `merge_tree`, through tables over the fine input cells.
+
+    The relation is a conjunction over the outputs: cell `i` goes to the product of the
+    intersected ranges `[lo_w(i), hi_w(i)]`, so `F = AND_w R_w(i, o_w)` with one table and one
+    expansion per output (a few thousand distinct leaves each, where the product of the ranges
+    has one leaf per fine cell). Cells that no sample covers, or where some intersection is
+    empty, are leaf 0 (false) in every table."""
     ncells = math.prod(a.ncells for a in ins)
     sid, flat = _cover(ins, in_lo, in_hi)
     covered = np.zeros(ncells, dtype=bool)
@@ -254,28 +278,16 @@ def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: 
     for lo, hi in cols:
         empty |= lo > hi
     live = covered & ~empty
-    leaves = np.zeros(ncells, dtype=np.int64)
-    nodes = [mgr.false]
-    if live.any():
-        rows = np.stack([x[live] for pair in cols for x in pair], axis=1)
-        distinct, inverse = unique_rows(rows)
-        leaves[live] = inverse + 1
-        ranges = [RangeBDDs(mgr, a) for a in outs]
-        k = len(outs)
-        for row in distinct.tolist():
-            node = mgr.true
-            for w in range(k):
-                node = node & ranges[w](row[2 * w], row[2 * w + 1])
-            nodes.append(node)
-    table, bits = _code_order(mgr, ins, leaves)
-    ite = mgr.raw.ite  # the hot loop: one call per distinct sub-table
-    for bit in reversed(bits):  # Shannon expansion on the last axis
-        pairs = table.reshape(-1, 2)
-        key = pairs[:, 0] * len(nodes) + pairs[:, 1]
-        uniq, inverse = np.unique(key, return_inverse=True)
-        var = mgr.var(bit)
-        low, high = (uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist()
-        nxt = [nodes[a] if a == b else ite(var, nodes[b], nodes[a])
-               for a, b in zip(low, high, strict=True)]
-        nodes, table = nxt, inverse.reshape(-1)
-    return nodes[int(table[0])], bool((covered & empty).any())
+    if not outs:
+        return _expand(mgr, ins, live.astype(np.int64), [mgr.false, mgr.true]), False
+    pred = mgr.true
+    for axis, (lo, hi) in zip(outs, cols, strict=True):
+        leaves = np.zeros(ncells, dtype=np.int64)
+        nodes = [mgr.false]
+        if live.any():
+            distinct, inverse = unique_rows(np.stack([lo[live], hi[live]], axis=1))
+            leaves[live] = inverse + 1
+            ranges = RangeBDDs(mgr, axis)
+            nodes += [ranges(a, b) for a, b in distinct.tolist()]
+        pred = pred & _expand(mgr, ins, leaves, nodes)
+    return pred, bool((covered & empty).any())
