@@ -1,6 +1,6 @@
 """redax: abstraction-based control synthesis with relational interfaces over BDDs."""
 
-from redax.abstraction import InterfaceSpec, abstract
+from redax.abstraction import InterfaceSpec, abstract, declare_by_sharing
 from redax.automaton import Automaton, Guard, patrol, persistence, sequence
 from redax.bdd import Manager
 from redax.checkpoint import Checkpoint, GameCheckpoint, load_game_checkpoint
@@ -53,7 +53,7 @@ from redax.persist import (
     save_interface,
 )
 from redax.pipeline import NodeBudget, abstract_problem, node_schedule, predecessor, synthesize
-from redax.problem import Problem, declare_by_sharing
+from redax.problem import Problem
 from redax.product import Product, declare_automaton, obstacle
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space

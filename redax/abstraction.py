@@ -347,23 +347,43 @@ def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoic
 
 
 # ------------------------------------------------------------------------------ BDD building
-def declare_interleaved(mgr: Manager, specs: Sequence[InterfaceSpec]) -> None:
-    """Register the variables of `specs` and declare, for each output, its bits interleaved
-    with those of the inputs that are the same state (x_0, x_next_0, x_1, ...), the order that
-    relational products want. Names already declared are left as they are; call this once
-    with all the interfaces of a system before building them."""
-    bits: dict[str, int] = {}
+def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
+                       order: Sequence[str] | None = None) -> list[str]:
+    """Register and declare every variable of `specs`: the default variable order.
+
+    Variables that are the same state or control (`InterfaceSpec.source`: `x`, its aliases
+    and its next-state copy `x_next`) form a group whose bits are interleaved, most significant
+    first (x_0, x_next_0, x_1, ...), the order relational products want. Groups read by more
+    components go on top: a variable read by many components (the Dubins heading, the lander's
+    side engine) couples them, and on top it keeps the intermediate sinks of the decomposed
+    predecessor small (13x faster on the Dubins reach game than heading-last). `order` (group
+    names, i.e. sources) puts those groups first, in that order. Groups already declared keep
+    their bits. Returns the order of the groups."""
+    spaces: dict[str, tuple[Space, int]] = {}
+    groups: dict[str, list[str]] = {}
+    reads: dict[str, int] = {}
     for spec in specs:
-        for a in (*spec.axes("inputs"), *spec.axes("outputs")):
-            mgr.register(a.name, a.space)
-            bits[a.name] = max(bits.get(a.name, 0), a.bits)
-    for spec in specs:
-        for out in spec.axes("outputs"):
-            names = [a.name for s in specs for a in s.axes("inputs")
-                     if s.source(a.name) == spec.source(out.name)]
-            names = list(dict.fromkeys(names)) + [out.name]
-            if all(mgr.declared_bits(x) == 0 for x in names):
-                mgr.declare(*names, bits=max(bits[x] for x in names))
+        for which in ("inputs", "outputs"):
+            for a in spec.axes(which):
+                spaces[a.name] = (a.space, max(a.bits, spaces.get(a.name, (a.space, 0))[1]))
+                members = groups.setdefault(spec.source(a.name), [])
+                if a.name not in members:
+                    members.append(a.name)
+        for a in spec.axes("inputs"):
+            reads[spec.source(a.name)] = reads.get(spec.source(a.name), 0) + 1
+        for h in spec.hidden_controls:
+            reads[h] = reads.get(h, 0) + 1
+    outputs = {o for spec in specs for o in spec.outputs}
+    names = sorted(groups, key=lambda n: -reads.get(n, 0))
+    if order is not None:
+        names = [n for n in order if n in groups] + [n for n in names if n not in order]
+    for n in names:
+        group = sorted(groups[n], key=lambda v: v in outputs)  # inputs first
+        for g in group:
+            mgr.register(g, spaces[g][0])
+        if all(mgr.declared_bits(g) == 0 for g in group):
+            mgr.declare(*group, bits=max(spaces[g][1] for g in group))
+    return names
 
 
 def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "auto"
@@ -374,7 +394,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     of BDD operations), or "auto" (the table where the input grid is small enough).
     """
     spec = samples.spec
-    declare_interleaved(mgr, [spec])
+    declare_by_sharing(mgr, [spec])
     ins, outs = spec.axes("inputs"), spec.axes("outputs")
     keep = samples.ok
     parts = (samples.in_lo[keep], samples.in_hi[keep], samples.out_lo[keep],

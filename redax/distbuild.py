@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from redax.abstraction import Samples, build, declare_interleaved
+from redax.abstraction import Samples, build, declare_by_sharing
 from redax.bdd import Manager, split_bit
 from redax.errors import NotRefinableError
 from redax.interface import Interface
@@ -54,7 +54,7 @@ def build_in_workers(mgr: Manager, samples: Samples, executor: ExecutorChoice = 
     """`build(mgr, samples)` with the per-part BDDs built on `executor` (see the module
     docstring); raises NotRefinableError where samples are not shared refinable."""
     spec = samples.spec
-    declare_interleaved(mgr, [spec])
+    declare_by_sharing(mgr, [spec])
     ins, outs = spec.axes("inputs"), spec.axes("outputs")
     keep = np.flatnonzero(samples.ok)
     if len(keep) == 0 or parts <= 1:

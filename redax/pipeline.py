@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from redax.abstraction import abstract
+from redax.abstraction import abstract, declare_by_sharing
 from redax.bdd import Manager
 from redax.errors import SynthesisError
 from redax.games import GameResult, ReachAvoidGame, ReachGame
@@ -35,6 +35,7 @@ def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: An
         from redax.checkpoint import SamplingCheckpoint
 
         store = SamplingCheckpoint(checkpoint)
+    declare_by_sharing(problem.mgr, list(problem.specs.values()))  # no-op where declared
     out = {}
     for k, (name, spec) in enumerate(problem.specs.items()):
         out[name] = abstract(problem.mgr, spec, system, sampler, overapprox, executor=executor,

@@ -9,13 +9,14 @@ Gymnasium). `declare_by_sharing` fixes the variable order before any BDD is buil
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from redax.abstraction import InterfaceSpec
+from redax.abstraction import declare_by_sharing as declare_by_sharing
 from redax.bdd import Manager
 from redax.errors import SynthesisError
 from redax.interface import Interface
@@ -96,33 +97,3 @@ class Problem:
         inside = mgr.true if self.safe_box is None else Interface.box_pred(
             mgr, self.states, self.safe_box, self.bits, inner=True)
         return Interface.sink(mgr, self.states, (inside & ~bad) | target.pred, self.bits)
-
-
-def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
-                       order: Sequence[str] | None = None) -> list[str]:
-    """Declare the bits of all variables of `specs`, most shared first.
-
-    A variable read by many components (the Dubins heading, the lander's side engine) couples
-    them: putting it at the top of the order keeps the intermediate sinks of the decomposed
-    predecessor small (13x faster on the Dubins reach game than heading-last). Each state is
-    interleaved with its next-state copy, most significant bit first. Returns the order of names.
-    """
-    reads: dict[str, int] = {}
-    spaces: dict[str, tuple[Space, int]] = {}
-    for spec in specs:
-        for a in (*spec.axes("inputs"), *spec.axes("outputs")):
-            spaces[a.name] = (a.space, max(a.bits, spaces.get(a.name, (a.space, 0))[1]))
-        for a in spec.axes("inputs"):
-            reads[a.name] = reads.get(a.name, 0) + 1
-        for h in spec.hidden_controls:
-            reads[h] = reads.get(h, 0) + 1
-    names = sorted((n for n in spaces if not n.endswith(NEXT)), key=lambda n: -reads.get(n, 0))
-    if order is not None:
-        names = list(order) + [n for n in names if n not in order]
-    for n in names:
-        group = [n] + ([n + NEXT] if n + NEXT in spaces else [])
-        for g in group:
-            mgr.register(g, spaces[g][0])
-        if all(mgr.declared_bits(g) == 0 for g in group):
-            mgr.declare(*group, bits=max(spaces[g][1] for g in group))
-    return names

@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from redax import DiscreteSet, DynamicCover, EmbeddedGrid, Manager
-from redax.abstraction import InterfaceSpec, build, declare_interleaved, sample
+from redax.abstraction import InterfaceSpec, build, declare_by_sharing, sample
 from redax.examples import DubinsModel, dubins_box, dubins_specs
 from redax.overapprox import Empirical, SoundBox
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
@@ -40,7 +40,7 @@ def cpu_seconds() -> float:
 
 def time_specs(specs, system, sampler, overapprox, **kw) -> list[dict]:
     mgr = Manager()
-    declare_interleaved(mgr, specs)
+    declare_by_sharing(mgr, specs)
     rows = []
     for spec in specs:
         c0, t0 = cpu_seconds(), time.perf_counter()

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from redax import DiscreteSet, FixedCover, GrowthBound, InterfaceSpec, Manager
-from redax.abstraction import build, declare_interleaved, sample
+from redax.abstraction import build, declare_by_sharing, sample
 from redax.samplers import Exhaustive
 
 BINS, BITS, TAU = 566, 10, 0.1
@@ -74,7 +74,7 @@ def spec() -> InterfaceSpec:
 def one_run(engine: str) -> dict:
     mgr = Manager(engine)
     s = spec()
-    declare_interleaved(mgr, [s])
+    declare_by_sharing(mgr, [s])
     t0, c0 = time.perf_counter(), time.process_time()
     samples = sample(s, Switched(), Exhaustive(), GrowthBound(_field, _metzler, TAU, 1),
                      executor="serial")

@@ -24,7 +24,7 @@ from redax import (
     UnknownVariableError,
     abstract,
 )
-from redax.abstraction import build, cell_box, declare_interleaved, meeting_ranges, sample
+from redax.abstraction import build, cell_box, declare_by_sharing, meeting_ranges, sample
 from redax.examples import DubinsModel, dubins_box, dubins_specs
 from redax.merge import product_bdds
 from redax.overapprox import _expm
@@ -142,7 +142,7 @@ def test_shifted_grids_induce_every_fine_cell():
 def test_exhaustive_and_shifted_abstract_the_finer_interface(which):
     mgr = Manager()
     fine_spec, coarse_spec = dubins_specs(6)[which], dubins_specs(5)[which]
-    declare_interleaved(mgr, [fine_spec])
+    declare_by_sharing(mgr, [fine_spec])
     box = SoundBox(dubins_box)
     fine = abstract(mgr, fine_spec, DubinsModel(), Exhaustive(), box)
     shifted = abstract(mgr, fine_spec, DubinsModel(), ShiftedGrids(), box)
@@ -288,7 +288,7 @@ def test_axis_design_gives_the_exact_image_box_of_an_affine_map(axes):
 
 def test_states_and_their_successors_are_declared_interleaved():
     mgr = Manager()
-    declare_interleaved(mgr, dubins_specs(7))
+    declare_by_sharing(mgr, dubins_specs(7))
     for x in ("px", "py", "theta"):
         levels = [mgr.level_of(f"{v}_{k}") for k in range(7) for v in (x, f"{x}_next")]
         assert levels == sorted(levels) and levels[-1] - levels[0] == 13
@@ -328,3 +328,34 @@ def test_growth_bound_exponentials_are_computed_once_per_distinct_matrix():
         np.testing.assert_allclose(got[k], _expm(batch[k]), rtol=1e-13, atol=1e-15)
     same = (pick == pick[0]) & (np.arange(5000) % 2 == 0)  # the rows equal to batch[0]
     assert same.sum() > 100 and np.all(got[same] == got[0])
+
+
+def test_the_default_order_puts_the_most_read_group_on_top_with_its_aliases():
+    mgr = Manager()
+    specs = dubins_specs(4)
+    alias = InterfaceSpec(inputs={"heading": (specs[2].inputs["theta"][0], 4)},
+                          outputs={"theta_next": specs[2].outputs["theta_next"]},
+                          state_map={"heading": "theta"})
+    groups = declare_by_sharing(mgr, [*specs, alias])
+    assert groups[:2] == ["theta", "v"]  # theta is read by all four specs, v by three
+    top = [mgr.level_of(f"{v}_0") for v in ("theta", "heading", "theta_next")]
+    assert top == [0, 1, 2]  # the alias joins its state's group, the next copy comes last
+    assert mgr.level_of("theta_next_3") < mgr.level_of("v_0")
+    mgr = Manager()
+    assert declare_by_sharing(mgr, specs, order=["px", "py"])[:3] == ["px", "py", "theta"]
+    assert mgr.level_of("px_0") == 0 and mgr.level_of("px_next_0") == 1
+
+
+def test_abstracting_a_problem_declares_its_order_first():
+    from redax.examples import dubins_problem
+    from redax.pipeline import abstract_problem
+
+    problem = dubins_problem(4, mgr=Manager())
+    fresh = Manager()
+    problem.mgr = fresh  # a problem whose manager has declared nothing
+    comps = abstract_problem(problem, DubinsModel(), Exhaustive(), SoundBox(dubins_box),
+                             executor="serial")
+    levels = {x: [fresh.level_of(f"{x}_next_{k}") - fresh.level_of(f"{x}_{k}") for k in range(4)]
+              for x in ("px", "py", "theta")}
+    assert all(d == [1, 1, 1, 1] for d in levels.values()) and fresh.level_of("theta_0") == 0
+    assert all(c.meta["transitions"] >= c.count_nb() > 0 for c in comps.values())
