@@ -160,7 +160,8 @@ class OxiddBDD:
             raise EngineError("oxidd has no dynamic variable reordering; give the order instead "
                               "(Manager.reorder with an order)")
         if max_memory is not None:
-            self.cap = max(1, min(self.capacity, int(max_memory) // BYTES_PER_NODE))
+            nodes = (int(max_memory) - CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY) // BYTES_PER_NODE
+            self.cap = max(1, min(self.capacity, nodes))
             self.gc_at = min(self.gc_at, self.cap)
 
     def memory(self) -> int:

@@ -11,11 +11,14 @@ import sys
 
 import pytest
 
+from redax.bdd import default_engine
 from redax.checkpoint import load_game_checkpoint
 from redax.examples import dubins_problem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-CAP = 18_000_000  # bytes: CUDD holds ~17.7 MB after the 6-bit abstraction, ~20 MB at step 5
+# bytes: CUDD holds ~17.7 MB after the 6-bit abstraction, ~20 MB at step 5; oxidd (live nodes
+# and its 5.2 MB apply cache) 5.29 MB after it, 5.63 MB at step 3 and 6.04 MB at step 5
+CAP = {"oxidd": 5_600_000}.get(default_engine(), 18_000_000)
 
 
 def dubins(*args: str) -> subprocess.CompletedProcess:
@@ -35,7 +38,7 @@ def capped(tmp_path_factory):
 def test_exceeding_the_cap_fails_cleanly_with_a_loadable_checkpoint(capped) -> None:
     out, proc = capped
     assert proc.returncode == 4, proc.stderr
-    assert "FAILED: the BDD memory cap --max-memory 18000000 bytes was exceeded" in proc.stderr
+    assert f"FAILED: the BDD memory cap --max-memory {CAP} bytes was exceeded" in proc.stderr
     assert "complete iterations" in proc.stderr and "--resume" in proc.stderr
     assert "Traceback" not in proc.stderr
     problem = dubins_problem(6)
