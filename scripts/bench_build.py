@@ -86,13 +86,17 @@ def one_run(engine: str) -> dict:
             "nodes": f.nodes}
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--engines", nargs="+", default=["cudd"], help="cudd, autoref, oxidd")
     p.add_argument("--repeat", type=int, default=3, help="rounds; medians are reported")
     p.add_argument("--out", default=None, help="write every run as JSON")
-    args = p.parse_args(argv)
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
     runs = []
     for _ in range(args.repeat):
         for engine in args.engines:

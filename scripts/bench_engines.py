@@ -55,7 +55,7 @@ def one_run(engine: tuple[str, int], game: str, bits: int, samples: int) -> dict
             "nodes": sum(c.nodes for c in comps.values())}
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--engines", type=parse_engine, nargs="+",
@@ -67,7 +67,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--samples", type=int, default=15000, help="random boxes (default: 15000)")
     p.add_argument("--repeat", type=int, default=3, help="rounds; medians are reported")
     p.add_argument("--out", default=None, help="write every run and the medians as JSON")
-    args = p.parse_args(argv)
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
     runs: list[dict] = []
     for game in args.games:
         for _ in range(args.repeat):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import itertools
+import os
 import random
 
 import pytest
@@ -188,3 +189,16 @@ def test_precision_is_the_depth_read_and_ignores_other_variables(engine: str) ->
     for k, j in itertools.product(range(4), range(4)):
         g = mgr.var(f"x_{k}") | mgr.var(f"y_{j}")
         assert mgr.precision(g, {"x": 2, "y": 2}) == {"x": max(2, k + 1), "y": max(2, j + 1)}
+
+
+@needs_oxidd
+@pytest.mark.parametrize("game", ["random", "exhaustive"])
+def test_the_benchmark_games_win_the_same_states_on_every_engine(game: str) -> None:
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    spec = importlib.util.spec_from_file_location(
+        "bench_engines", os.path.join(root, "scripts", "bench_engines.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    runs = [bench.one_run(e, game, 5, 2000) for e in (("cudd", 1), ("oxidd", 1), ("oxidd", 2))]
+    keys = {(r["steps"], r["winning"], r["nodes"]) for r in runs}
+    assert len(keys) == 1 and runs[0]["winning"] > 0
