@@ -234,8 +234,8 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[n
     t = t[np.ix_(*gather)] if ins else t
     bits = [b for a in ins for b in mgr.bits(a.name, a.bits)]
     t = t.reshape((2,) * len(bits))
-    same = [np.count_nonzero(np.take(t, 0, axis=k) == np.take(t, 1, axis=k))
-            for k in range(len(bits))]
+    halves = [t.reshape(1 << k, 2, -1) for k in range(len(bits))]  # views: bit k in the middle
+    same = [np.count_nonzero(h[:, 0] == h[:, 1]) for h in halves]
     first = sorted(range(len(bits)), key=lambda k: (-same[k], -mgr.level_of(bits[k])))
     order = first[::-1]
     return t.transpose(order).reshape(-1), [bits[k] for k in order]
