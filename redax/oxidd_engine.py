@@ -105,7 +105,6 @@ class OxiddBDD:
                 f"max_memory={max_memory} leaves no room for oxidd's node store past its "
                 f"{CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY}-byte apply cache")
         self.capacity = min(_MAX_CAPACITY, budget // BYTES_PER_NODE)
-        self.threads = threads
         self.m = BCDDManager(self.capacity, CACHE_ENTRIES, threads)
         self.cap = self.capacity  # the node cap in force (lowered by configure(max_memory=...))
         self.gc_at = min(_GC_MIN, self.cap)
@@ -114,7 +113,7 @@ class OxiddBDD:
         self.index: dict[str, int] = {}
         self._vars: dict[str, OxNode] = {}
         self._cubes: dict[frozenset[str], BCDDFunction] = {}
-        self._subs: dict[tuple[tuple[str, str], ...], Any] = {}
+        self._subs: dict[tuple[tuple[str, str | bool], ...], Any] = {}
         self.true = OxNode(self.m.true(), self)
         self.false = OxNode(self.m.false(), self)
 
@@ -180,10 +179,6 @@ class OxiddBDD:
             for n, v in zip(new, self.m.add_named_vars(new), strict=True):
                 self.names.append(n)
                 self.index[n] = v
-
-    @property
-    def vars(self) -> list[str]:
-        return list(self.names)
 
     def _var_id(self, bit: str) -> int:
         try:
