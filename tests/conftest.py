@@ -11,6 +11,7 @@ on `autoref` as well (tests/core/conftest.py).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 import pytest
@@ -36,18 +37,12 @@ def pytest_configure(config: pytest.Config) -> None:
     engine = config.getoption("--bdd-engine")
     if engine is not None:
         os.environ[ENGINE_VARIABLE] = engine
-    if default_engine() == "oxidd":
-        pytest.importorskip("oxidd", reason="--bdd-engine=oxidd needs the extra redax[oxidd]")
+    if default_engine() == "oxidd" and importlib.util.find_spec("oxidd") is None:
+        raise pytest.UsageError("the oxidd engine needs the extra: pip install -e '.[oxidd]'")
 
 
 def pytest_report_header(config: pytest.Config) -> str:
     return f"BDD engine: {default_engine()}"
-
-
-@pytest.fixture
-def engine() -> str:
-    """The name of the engine `Manager()` makes."""
-    return default_engine()
 
 
 @pytest.fixture
