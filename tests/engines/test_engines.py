@@ -3,6 +3,7 @@ engine, oxidd's garbage collection and memory caps, and what each engine refuses
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 import itertools
 import os
@@ -119,6 +120,7 @@ def test_oxidd_collects_its_garbage_and_its_full_store_is_a_bdd_memory_error() -
         for _ in range(20_000):  # a union of random cubes grows past any store
             acc |= mgr.cube({b: rng.random() < 0.5 for b in rng.sample(bits, 25)})
     del acc
+    gc.collect()  # the exception's traceback holds the operands in a frame cycle
     assert mgr.node_count() < 1000 and mgr.exist(bits[:1], mgr.var(bits[0])) == mgr.true
 
 
