@@ -31,7 +31,7 @@ from typing import Generic, NamedTuple, TypeVar
 
 from tqdm.auto import tqdm
 
-from redax.bdd import Node, is_memory_error, split_bit
+from redax.bdd import Node, is_memory_error
 from redax.checkpoint import (
     Checkpoint,
     CheckpointLike,
@@ -125,10 +125,7 @@ class _Sets:
         """The game's precision, raised to the deepest state bit any of `nodes` reads."""
         prec = dict(self.prec)
         for node in nodes:
-            for b in self.mgr.support(node):
-                v, k = split_bit(b)
-                if v in prec:
-                    prec[v] = max(prec[v], k + 1)
+            prec = self.mgr.precision(node, prec)
         return prec
 
     def _sink(self, z: Node) -> Interface:
