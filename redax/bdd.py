@@ -374,6 +374,8 @@ class Manager:
     def node_table(self, roots: Mapping[str, Node]) -> NodeTable:
         """The nodes below several named roots as a table, children before parents (see
         `NodeTable`); constant roots are the references 0 (true) and 1 (false)."""
+        if self.backend == "oxidd":
+            return NodeTable(*self._bdd.node_rows(roots))
         rows: dict[int, int] = {}
         table = NodeTable([], [], [], [], {})
         bit_of: dict[str, int] = {}

@@ -341,6 +341,38 @@ class OxiddBDD:
         head = f'{{\n"level_of_var": {json.dumps(levels)},\n"roots": {json.dumps(refs)}'
         return head + "".join(lines) + "\n}\n"
 
+    def node_rows(self, roots: Mapping[str, OxNode]
+                  ) -> tuple[list[str], list[int], list[int], list[int], dict[str, int]]:
+        """`Manager.node_table`'s rows of `roots` (bits, var, low, high, roots): row k is
+        `ite(bits[var], high, low)`, a reference `2 row + complemented`, 0 true and 1 false."""
+        bits: dict[str, int] = {}
+        var: list[int] = []
+        low: list[int] = []
+        high: list[int] = []
+        memo: dict[BCDDFunction, int] = {}
+        t, f = self.true.f, self.false.f
+
+        def ref(g: BCDDFunction) -> int:
+            if g == t:
+                return 0
+            if g == f:
+                return 1
+            hit = memo.get(g)
+            if hit is None:
+                other = memo.get(~g)
+                if other is not None:
+                    return other ^ 1
+                hi, lo = g.cofactors()
+                r_lo, r_hi = ref(lo), ref(hi)
+                var.append(bits.setdefault(self.var_at_level(g.node_level()), len(bits)))
+                low.append(r_lo)
+                high.append(r_hi)
+                hit = memo[g] = 2 * len(var)
+            return hit
+
+        named = {name: ref(r.f) for name, r in roots.items()}
+        return list(bits), var, low, high, named
+
     def loads(self, text: str) -> dict[str, OxNode]:
         """Roots from the text of a `dd` JSON dump (declares missing bits, in level order)."""
         at_level: dict[int, str] = {}

@@ -12,12 +12,12 @@ import random
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import table_bdd, tables
 
 from redax import DynamicCover, Interface, Manager
 from redax.bdd import ENGINE_VARIABLE, THREADS_VARIABLE
 from redax.errors import BDDMemoryError, EngineError
 from redax.persist import load_interface, save_interface
+from tests.strategies import table_bdd, tables
 
 HAVE_OXIDD = importlib.util.find_spec("oxidd") is not None
 needs_oxidd = pytest.mark.skipif(not HAVE_OXIDD, reason="the optional extra redax[oxidd] is not "

@@ -203,7 +203,8 @@ def test_files_of_the_json_format_still_load(tmp_path, dubins_controller):
         assert read_document(path)["format_version"] == version
         again = load_controller(path)
         assert np.array_equal(again.allowed_table(), ctrl.allowed_table())
-    assert os.path.getsize(tmp_path / "v2.redax") * 10 < os.path.getsize(tmp_path / "v1.redax")
+    # 15x smaller on CUDD, 8x on oxidd (whose JSON dump is smaller to begin with)
+    assert os.path.getsize(tmp_path / "v2.redax") * 5 < os.path.getsize(tmp_path / "v1.redax")
 
 
 def test_constant_roots_round_trip_in_both_formats(tmp_path):
