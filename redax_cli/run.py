@@ -18,9 +18,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from controllers import ControllerPolicy, validate, validate_from_reset
+from controllers import ControllerPolicy, ValidationReport, validate, validate_from_reset
 from redax.bdd import is_memory_error
 from redax.checkpoint import Checkpoint
+from redax.games import GameResult
+from redax.interface import Interface
 from redax.overapprox import SoundBox
 from redax.parallel import open_executor
 from redax.persist import remove_stale_temporaries, save_controller
@@ -52,12 +54,12 @@ class Run:
     """What one synthesize-then-rollout produced."""
 
     problem: Problem
-    components: dict[str, Any]
-    result: Any
-    report: Any
+    components: dict[str, Interface]
+    result: GameResult
+    report: ValidationReport
     watch: Stopwatch
     controller_path: str
-    from_reset: Any = None
+    from_reset: ValidationReport | None = None
 
 
 @dataclass
