@@ -91,14 +91,15 @@ class NodeTable:
 class Manager:
     """A BDD manager with named multi-bit variables and a registry of their spaces.
 
-    Parameters
-    ----------
-    backend: ``"cudd"``, ``"autoref"`` or ``"oxidd"``; None (default) reads `REDAX_BDD_ENGINE`
-        (unset: ``"cudd"``, which falls back to ``"autoref"`` with a warning).
-    max_memory: hard cap in bytes on the engine's memory; past it operations raise
-        `BDDMemoryError` (not enforced on autoref).
-    reordering: enable dynamic variable reordering (off by default: set the order instead).
-    threads: oxidd's worker threads (None: `REDAX_BDD_THREADS`, or 1); other engines use one.
+    Parameters:
+        backend: "cudd", "autoref" or "oxidd"; None (default) reads `REDAX_BDD_ENGINE`
+            (unset: "cudd", which falls back to "autoref" with a warning).
+        max_memory: hard cap in bytes on the engine's memory; past it operations raise
+            `BDDMemoryError` (not enforced on autoref).
+        reordering: enable dynamic variable reordering (off by default: set the order
+            instead).
+        threads: oxidd's worker threads (None: `REDAX_BDD_THREADS`, or 1); other engines use
+            one.
     """
 
     def __init__(
