@@ -152,12 +152,19 @@ def test_resume_refuses_a_checkpoint_saved_with_other_flags(tmp_path):
 
 
 def test_ctrl_c_exits_130_and_says_where_the_partial_result_is(tmp_path):
-    out, ck = tmp_path / "o", tmp_path / "c.redax"
-    proc = start("dubins.py", "--bits", "8", "--checkpoint", str(ck), "--out", str(out),
-                 "--no-progress", "--no-figures")
-    wait_for(ck.exists)
-    proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=300) == 130
+    # The signal goes out once the first iteration is saved; on a loaded machine a fast engine
+    # can finish the game (about 3 s on oxidd) before it lands, so a run that ended normally
+    # is tried again (in a fresh folder), up to three times.
+    for attempt in range(3):
+        out, ck = tmp_path / f"o{attempt}", tmp_path / f"c{attempt}.redax"
+        proc = start("dubins.py", "--bits", "8", "--checkpoint", str(ck), "--out", str(out),
+                     "--no-progress", "--no-figures")
+        wait_for(ck.exists)
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=300)
+        if code != 0:
+            break
+    assert code == 130
     err = proc.stderr.read()
     assert "the result is partial" in err and str(out / "controller.redax") in err
     assert f"--resume {ck}" in err
