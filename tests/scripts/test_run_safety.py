@@ -20,11 +20,17 @@ RESULT_NAMES = {"summary.json", "controller.redax", "checkpoint.redax",
                 "trace.png"}
 
 
+def _interruptible() -> None:
+    """In the child: SIGINT's default action back. A suite started in the background of a
+    shell inherits SIGINT ignored, and Python then installs no KeyboardInterrupt for it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(script: str, *args: str) -> subprocess.Popen:
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.Popen([sys.executable, os.path.join(ROOT, "scripts", script), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                            env=env)
+                            env=env, preexec_fn=_interruptible)
 
 
 def wait_for(predicate, timeout: float = 120.0) -> None:
@@ -152,19 +158,12 @@ def test_resume_refuses_a_checkpoint_saved_with_other_flags(tmp_path):
 
 
 def test_ctrl_c_exits_130_and_says_where_the_partial_result_is(tmp_path):
-    # The signal goes out once the first iteration is saved; on a loaded machine a fast engine
-    # can finish the game (about 3 s on oxidd) before it lands, so a run that ended normally
-    # is tried again (in a fresh folder), up to three times.
-    for attempt in range(3):
-        out, ck = tmp_path / f"o{attempt}", tmp_path / f"c{attempt}.redax"
-        proc = start("dubins.py", "--bits", "8", "--checkpoint", str(ck), "--out", str(out),
-                     "--no-progress", "--no-figures")
-        wait_for(ck.exists)
-        proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=300)
-        if code != 0:
-            break
-    assert code == 130
+    out, ck = tmp_path / "o", tmp_path / "c.redax"
+    proc = start("dubins.py", "--bits", "8", "--checkpoint", str(ck), "--out", str(out),
+                 "--no-progress", "--no-figures")
+    wait_for(ck.exists)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=300) == 130
     err = proc.stderr.read()
     assert "the result is partial" in err and str(out / "controller.redax") in err
     assert f"--resume {ck}" in err
