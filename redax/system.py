@@ -129,8 +129,8 @@ class Component:
 
     def read_bits(self) -> dict[str, int | None]:
         """Each variable read, with the bits it is read at (None: all of them)."""
-        return {r[0]: int(r[1]) for r in self.reads if not isinstance(r, str)} | {
-            r: None for r in self.reads if isinstance(r, str)}
+        pairs = ((r, None) if isinstance(r, str) else (r[0], int(r[1])) for r in self.reads)
+        return dict(pairs)
 
 
 @dataclass

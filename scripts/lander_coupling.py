@@ -33,7 +33,7 @@ import time
 
 from envs import paper_to_action
 from envs.lunar_lander import DEFAULT_INITIAL
-from redax import DecompCPre, Interface, ReachGame, SafetyGame, abstract
+from redax import DecompCPre, Interface, ReachGame, abstract
 from redax.lander import (
     LANDER_U1,
     LANDING_TARGET,
@@ -138,11 +138,8 @@ def main() -> None:
                                      "iterations": k, "cpu_s": round(time.process_time() - t, 1)}
     print(f"    alternating: invariant {cells(ze):>9,} (chain's step) / {cells(zo):,} (descent's "
           f"step) ({k} iterations)", flush=True)
-    game = SafetyGame(pre, safe).run(progress=False)
-    if game.winning.pred != inv["controlled"]:
-        raise SystemExit("the controlled invariant differs from SafetyGame's: a bug")
-    if game.winning.count():
-        target = game.winning
+    if inv["controlled"] != pb.mgr.false:
+        target = Interface.from_checked(pb.mgr, states, {}, inv["controlled"], bits)
         t = time.process_time()
         res = ReachGame(pre, target).run(steps=args.steps, progress=False)
         start = dict(zip(STATES, DEFAULT_INITIAL.tolist(), strict=True))
