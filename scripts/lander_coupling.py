@@ -7,15 +7,19 @@ predecessor, the safety iteration inside the horizontal touchdown box S,
 
     Z_0 = S,   Z_{k+1} = Z_k & Q(pairs(Z_k)) & S,
 
-is run under four quantifier prefixes Q, i.e. four answers to who chooses the main engine:
+is run under five quantifier prefixes Q, i.e. five answers to who chooses the main engine:
 
     controlled        E u1 E u2   the horizontal chain chooses both engines
+    low-or-high       A G E u1 in G E u2   the descent asks for a low ({0, .66}) or a high
+                                  ({.83, 1}) power, the chain picks the power within it and u2
     vertical-first    A u1 E u2   any main-engine power (chosen for the descent), then u2
     robust            E u2 A u1   u2 that works for every main-engine power
     fixed u1 = c      E u2        the main engine held at LANDER_U1[c]
 
 A decomposition of the 6-D game into a horizontal and a vertical game that share nothing but
-the inputs needs a non-empty invariant under "vertical-first" or "robust"; one that lets the
+the inputs needs a non-empty invariant under "vertical-first", "robust" or "low-or-high" (the
+descent then steers by the group alone, whose powers all lie on one side of hovering); one that
+lets the
 two take turns at the main engine needs one under "alternating" (the chain chooses both
 engines on even steps and a u2 robust to every u1 on odd ones). The script then
 runs the controlled reach game to the controlled invariant and reports which fraction of the
@@ -56,6 +60,10 @@ def quantifiers(pb, prefix: str):
         return lambda p: mgr.exist(u1 + u2, p)
     if prefix == "vertical-first":
         return lambda p: mgr.forall(u1, mgr.exist(u2, p))
+    if prefix == "low-or-high":
+        power = [pb.controls["u1"].point_bdd(mgr, "u1", c) for c in range(len(LANDER_U1))]
+        low, high = power[0] | power[1], power[2] | power[3]
+        return lambda p: mgr.exist(u1 + u2, p & low) & mgr.exist(u1 + u2, p & high)
     if prefix == "robust":
         return lambda p: mgr.exist(u2, mgr.forall(u1, p))
     c = int(prefix.removeprefix("u1="))
@@ -121,7 +129,7 @@ def main() -> None:
         return pb.mgr.count(z & valid, nbits)
 
     out["touchdown_box_cells"] = cells(safe.pred)
-    prefixes = ["controlled", "vertical-first", "robust",
+    prefixes = ["controlled", "low-or-high", "vertical-first", "robust",
                 *(f"u1={c}" for c in range(len(LANDER_U1)))]
     inv = {}
     for name in prefixes:

@@ -1,6 +1,6 @@
 """scripts/lander_coupling.py on the grid the README quotes: the invariants under the quantifier
-prefixes are ordered as the prefixes are (E u1 E u2 >= A u1 E u2 >= E u2 A u1, fixed u1 in
-between), and only the chain that chooses the main engine itself has one."""
+prefixes are ordered as the prefixes are (E u1 E u2 >= A G E u1 in G E u2 >= A u1 E u2 >=
+E u2 A u1, fixed u1 in between), and only the chain that chooses the main engine itself has one."""
 
 from __future__ import annotations
 
@@ -21,9 +21,9 @@ def test_the_invariants_are_ordered_as_their_quantifiers(tmp_path):
     m = json.loads(out.read_text())
     cells = {k[len("invariant["):-1]: v["cells"] for k, v in m.items()
              if k.startswith("invariant[") and "cells" in v}
-    assert cells["controlled"] >= cells["vertical-first"] >= cells["robust"]
+    assert cells["controlled"] >= cells["low-or-high"] >= cells["vertical-first"] >= cells["robust"]
     assert all(cells["controlled"] >= cells[f"u1={c}"] >= cells["robust"] for c in range(4))
     assert cells["controlled"] <= m["touchdown_box_cells"]
-    assert cells["controlled"] == 313_250 and cells["vertical-first"] == 0
+    assert cells["controlled"] == 313_250 and cells["low-or-high"] == 0
     alt = m["invariant[alternating]"]
     assert cells["robust"] <= alt["cells_descent_step"] <= cells["controlled"]
