@@ -7,9 +7,10 @@ predecessor, the safety iteration inside the horizontal touchdown box S,
 
     Z_0 = S,   Z_{k+1} = Z_k & Q(pairs(Z_k)) & S,
 
-is run under five quantifier prefixes Q, i.e. five answers to who chooses the main engine:
+is run under six quantifier prefixes Q, i.e. six answers to who chooses the main engine:
 
     controlled        E u1 E u2   the horizontal chain chooses both engines
+    powered           E u1 > 0 E u2   the same, the main engine never off (no coasting)
     low-or-high       A G E u1 in G E u2   the descent asks for a low ({0, .66}) or a high
                                   ({.83, 1}) power, the chain picks the power within it and u2
     vertical-first    A u1 E u2   any main-engine power (chosen for the descent), then u2
@@ -60,14 +61,15 @@ def quantifiers(pb, prefix: str):
         return lambda p: mgr.exist(u1 + u2, p)
     if prefix == "vertical-first":
         return lambda p: mgr.forall(u1, mgr.exist(u2, p))
+    power = [pb.controls["u1"].point_bdd(mgr, "u1", c) for c in range(len(LANDER_U1))]
+    if prefix == "powered":
+        return lambda p: mgr.exist(u1 + u2, p & ~power[0])
     if prefix == "low-or-high":
-        power = [pb.controls["u1"].point_bdd(mgr, "u1", c) for c in range(len(LANDER_U1))]
         low, high = power[0] | power[1], power[2] | power[3]
         return lambda p: mgr.exist(u1 + u2, p & low) & mgr.exist(u1 + u2, p & high)
     if prefix == "robust":
         return lambda p: mgr.exist(u2, mgr.forall(u1, p))
-    c = int(prefix.removeprefix("u1="))
-    fix = pb.controls["u1"].point_bdd(mgr, "u1", c)
+    fix = power[int(prefix.removeprefix("u1="))]
     return lambda p: mgr.exist(u1 + u2, p & fix)
 
 
@@ -129,7 +131,7 @@ def main() -> None:
         return pb.mgr.count(z & valid, nbits)
 
     out["touchdown_box_cells"] = cells(safe.pred)
-    prefixes = ["controlled", "low-or-high", "vertical-first", "robust",
+    prefixes = ["controlled", "powered", "low-or-high", "vertical-first", "robust",
                 *(f"u1={c}" for c in range(len(LANDER_U1)))]
     inv = {}
     for name in prefixes:

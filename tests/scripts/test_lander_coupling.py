@@ -24,6 +24,7 @@ def test_the_invariants_are_ordered_as_their_quantifiers(tmp_path):
     assert cells["controlled"] >= cells["low-or-high"] >= cells["vertical-first"] >= cells["robust"]
     assert all(cells["controlled"] >= cells[f"u1={c}"] >= cells["robust"] for c in range(4))
     assert cells["controlled"] <= m["touchdown_box_cells"]
-    assert cells["controlled"] == 313_250 and cells["low-or-high"] == 0
+    assert cells["controlled"] >= cells["powered"]
+    assert cells["controlled"] == 313_250 and cells["powered"] == cells["low-or-high"] == 0
     alt = m["invariant[alternating]"]
     assert cells["robust"] <= alt["cells_descent_step"] <= cells["controlled"]
