@@ -300,8 +300,11 @@ def coarsen(f: Interface, bits: Mapping[str, int]) -> Interface:
         prec[name] = k
     if not all_lsb:
         return f
-    pred = mgr.exist(all_lsb, f.pred)
-    if in_lsb:
-        nb = mgr.exist(mgr.bits_of(f.outputs), f.pred)
-        pred &= mgr.forall(in_lsb, nb)
+    if not f.outputs:  # a sink: nb F = F, and E lsb. F & A lsb. F = A lsb. F
+        pred = mgr.forall(in_lsb, f.pred)
+    else:
+        pred = mgr.exist(all_lsb, f.pred)
+        if in_lsb:
+            nb = mgr.exist(mgr.bits_of(f.outputs), f.pred)
+            pred &= mgr.forall(in_lsb, nb)
     return type(f).from_checked(mgr, f.inputs, f.outputs, pred, prec, f.meta)

@@ -193,8 +193,10 @@ def test_coarsen_is_monotone_and_an_abstraction(data, sig: Signature) -> None:
 
 
 @EXAMPLES
-@given(st.data(), signatures(n_inputs=2, n_outputs=(1, 2), dynamic=True))
+@given(st.data(), signatures(n_inputs=2, n_outputs=(0, 2), dynamic=True))
 def test_coarsen_matches_formulas(data, sig: Signature) -> None:
+    """`E lsb. F & A lsb. nb F` on inputs, `E lsb. F` on outputs; sinks (no outputs, which take
+    the shortcut `A lsb. F`) included."""
     mgr = Manager()
     a = data.draw(interfaces(sig)).build(mgr)
     name = data.draw(st.sampled_from(sorted(sig.vars)))
