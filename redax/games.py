@@ -374,7 +374,8 @@ class _Driver:
         except Exception as exc:
             if not is_memory_error(exc):
                 raise
-            self.reason = (self.reason or "") + "; no controller: BDD memory cap hit"
+            self.reason = "; ".join(filter(None, (self.reason, "no controller: BDD memory "
+                                                             "cap hit")))
             return None
 
 

@@ -154,10 +154,13 @@ def controller_meta(problem: Problem, result: Any, env_kwargs: dict[str, Any],
 
 def stop_if_partial(result: Any, args: argparse.Namespace, folder: OutputFolder,
                     plan: CheckpointPlan, meta: dict[str, Any]) -> None:
-    """Exit (`EXIT_MEMORY`, 130) after a game stopped by the memory cap or an interrupt,
-    publishing its partial controller and saying how to resume."""
-    if not (result.interrupted and result.reason and (
-            "memory" in result.reason or "KeyboardInterrupt" in result.reason)):
+    """Exit (`EXIT_MEMORY`, 130) after a game stopped by the memory cap or an interrupt, or
+    one whose controller hit the cap after its last iteration, publishing its partial
+    controller and saying how to resume."""
+    reason = result.reason or ""
+    capped = result.controller is None and "memory" in reason
+    if not capped and not (result.interrupted and (
+            "memory" in reason or "KeyboardInterrupt" in reason)):
         return
     saved = [plan.game_file] if plan.game and os.path.exists(plan.game.path) else []
     if result.controller is not None:
@@ -166,8 +169,8 @@ def stop_if_partial(result: Any, args: argparse.Namespace, folder: OutputFolder,
         saved.append(folder.final("controller.redax"))
     won = f"{result.trace[-1].states if result.trace else 0:,} winning states"
     resume = f"--resume {plan.game_file}" if saved and saved[0] == plan.game_file else None
-    if "memory" in result.reason:
-        stop(folder, EXIT_MEMORY, memory_message(args, f"{result.reason} after "
+    if "memory" in reason:
+        stop(folder, EXIT_MEMORY, memory_message(args, f"{reason} after "
              f"{result.steps} complete iterations ({won})."), saved, resume)
     stop(folder, EXIT_INTERRUPTED, f"interrupted: the result is partial ({result.steps} "
          f"complete game iterations, {won}; the controller is sound on them).", saved, resume)
