@@ -180,14 +180,16 @@ def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi
     return out_lo, out_hi
 
 
-def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[np.ndarray,
-                                                                                list[str]]:
+def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray, below: int
+                ) -> tuple[np.ndarray, list[str]]:
     """Re-index a table over cell indices (C order over ins) by input codes (unused codes get
     leaf 0), flattened so that the last axis is the bit to expand first.
 
     Any expansion order gives the same BDD (`ite` is exact whatever the variable order); the
-    cost is one `ite` per distinct sub-table, so bits on which the table rarely depends are
-    expanded first (then the deepest level first).
+    cost is one `ite` per distinct sub-table, and an `ite` on a bit above level `below` (the
+    deepest bit of the leaves) merges through the leaves' levels. So the bits below it go first,
+    those on which the table rarely depends first (then the deepest first), and the bits above
+    it last, deepest first.
     """
     shape = [a.ncells for a in ins]
     t = np.pad(table.reshape(shape), [(0, 1)] * len(ins))  # a slab of zeros for unused codes
@@ -201,25 +203,37 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray) -> tuple[n
     t = t.reshape((2,) * len(bits))
     halves = [t.reshape(1 << k, 2, -1) for k in range(len(bits))]  # views: bit k in the middle
     same = [np.count_nonzero(h[:, 0] == h[:, 1]) for h in halves]
-    first = sorted(range(len(bits)), key=lambda k: (-same[k], -mgr.level_of(bits[k])))
+    level = [mgr.level_of(b) for b in bits]
+    first = sorted(range(len(bits)), key=lambda k: (level[k] < below,
+                                                    0 if level[k] < below else -same[k],
+                                                    -level[k]))
     order = first[::-1]
     return t.transpose(order).reshape(-1), [bits[k] for k in order]
 
 
-def _expand(mgr: Manager, ins: Sequence[Axis], leaves: np.ndarray, nodes: list[Node]) -> Node:
-    """The BDD of a table over the fine input cells whose entries index `nodes`: Shannon
-    expansion bottom-up, one `ite` per distinct sub-table of each level."""
-    table, bits = _code_order(mgr, ins, leaves)
+def _expand(mgr: Manager, ins: Sequence[Axis], leaves: np.ndarray, nodes: list[Node],
+            below: int = -1) -> Node:
+    """The BDD of a table over the fine input cells whose entries index `nodes` (BDDs over bits
+    no deeper than level `below`): Shannon expansion bottom-up, one `ite` per distinct pair of
+    different halves of each level (a pair of equal halves is that half's node)."""
+    table, bits = _code_order(mgr, ins, leaves, below)
     ite = mgr.raw.ite  # the hot loop: one call per distinct sub-table
     for bit in reversed(bits):  # Shannon expansion on the last axis
-        pairs = table.reshape(-1, 2)
-        key = pairs[:, 0] * len(nodes) + pairs[:, 1]
-        uniq, inverse = np.unique(key, return_inverse=True)
+        low, high = table[0::2], table[1::2]
+        split = low != high
+        n = len(nodes)
+        uniq, inverse = np.unique(low[split] * n + high[split], return_inverse=True)
         var = mgr.var(bit)
-        low, high = (uniq // len(nodes)).tolist(), (uniq % len(nodes)).tolist()
-        nodes = [nodes[a] if a == b else ite(var, nodes[b], nodes[a])
-                 for a, b in zip(low, high, strict=True)]
-        table = inverse.reshape(-1)
+        nodes = nodes + [ite(var, nodes[b], nodes[a])
+                         for a, b in zip((uniq // n).tolist(), (uniq % n).tolist(), strict=True)]
+        table = low.copy()
+        table[split] = n + inverse.reshape(-1)
+        used = np.zeros(len(nodes), dtype=bool)  # renumber the nodes still referenced
+        used[table] = True
+        keep = np.flatnonzero(used)
+        rank = np.cumsum(used) - 1
+        table = rank[table]
+        nodes = [nodes[k] for k in keep.tolist()]
     return nodes[int(table[0])]
 
 
@@ -254,5 +268,6 @@ def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: 
             leaves[live] = inverse + 1
             ranges = RangeBDDs(mgr, axis)
             nodes += [ranges(a, b) for a, b in distinct.tolist()]
-        pred = pred & _expand(mgr, ins, leaves, nodes)
+        below = max(mgr.level_of(b) for b in mgr.bits(axis.name, axis.bits))
+        pred = pred & _expand(mgr, ins, leaves, nodes, below)
     return pred, bool((covered & empty).any())
