@@ -138,7 +138,8 @@ def _cover(ins: Sequence[Axis], in_lo: np.ndarray, in_hi: np.ndarray
 
 def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """`np.unique(rows, axis=0, return_inverse=True)` for small integers, through one int64
-    key per row (much faster than sorting rows)."""
+    key per row (much faster than sorting rows), ranked without sorting when the keys are
+    dense (at most 4 per row)."""
     if rows.shape[1] == 0 or len(rows) == 0:
         distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
         return distinct, inverse.reshape(-1)
@@ -150,8 +151,19 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     key = np.zeros(len(rows), dtype=np.int64)
     for c in range(rows.shape[1]):
         key = key * span[c] + (rows[:, c] - base[c])
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    return rows[first], inverse.reshape(-1)
+    size = int(np.prod(span.astype(float)))
+    if size > 4 * len(rows):
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return rows[first], inverse.reshape(-1)
+    seen = np.zeros(size, dtype=bool)  # a dense key space: mark and rank, no sort
+    seen[key] = True
+    keys = np.flatnonzero(seen)
+    inverse = (np.cumsum(seen) - 1)[key]
+    cols = []
+    for c in reversed(range(rows.shape[1])):
+        keys, digit = np.divmod(keys, span[c])
+        cols.append(digit + base[c])
+    return np.stack(cols[::-1], axis=1).astype(rows.dtype), inverse
 
 
 def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi: np.ndarray,
@@ -202,11 +214,10 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray, below: int
     bits = [b for a in ins for b in mgr.bits(a.name, a.bits)]
     t = t.reshape((2,) * len(bits))
     halves = [t.reshape(1 << k, 2, -1) for k in range(len(bits))]  # views: bit k in the middle
-    same = [np.count_nonzero(h[:, 0] == h[:, 1]) for h in halves]
     level = [mgr.level_of(b) for b in bits]
-    first = sorted(range(len(bits)), key=lambda k: (level[k] < below,
-                                                    0 if level[k] < below else -same[k],
-                                                    -level[k]))
+    same = [0 if level[k] < below else np.count_nonzero(h[:, 0] == h[:, 1])
+            for k, h in enumerate(halves)]
+    first = sorted(range(len(bits)), key=lambda k: (level[k] < below, -same[k], -level[k]))
     order = first[::-1]
     return t.transpose(order).reshape(-1), [bits[k] for k in order]
 
