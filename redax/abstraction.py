@@ -493,8 +493,12 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     else:
         raise SpaceError(f"unknown merge method {method!r}: use 'auto', 'table' or 'tree'")
     bits = {a.name: a.bits for a in (*ins, *outs)}
-    iface = Interface(mgr, {a.name: a.space for a in ins}, {a.name: a.space for a in outs},
-                      pred, bits, meta={**samples.meta, "merge": method})
+    # the signature and precisions are checked on `true`: the merge reads only the bits of ins
+    # and outs at these precisions, so pred's support is not walked (a Python walk on oxidd)
+    sig = Interface(mgr, {a.name: a.space for a in ins}, {a.name: a.space for a in outs},
+                    None, bits)
+    iface = Interface.from_checked(mgr, sig.inputs, sig.outputs, pred & sig.valid(), sig.prec,
+                                   meta={**samples.meta, "merge": method})
     iface.meta["transitions"] = mgr.count(iface.pred, len(iface.bits_of(iface.vars)))
     if conflict:
         if check:
