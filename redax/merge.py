@@ -204,7 +204,8 @@ def _code_order(mgr: Manager, ins: Sequence[Axis], table: np.ndarray, below: int
     it last, deepest first.
     """
     shape = [a.ncells for a in ins]
-    t = np.pad(table.reshape(shape), [(0, 1)] * len(ins))  # a slab of zeros for unused codes
+    t = np.pad(table.reshape(shape).astype(np.int32),  # < 2^24 leaves: half the bytes to move
+               [(0, 1)] * len(ins))  # a slab of zeros for unused codes
     gather = []
     for a in ins:
         codes = np.arange(1 << a.bits, dtype=np.int64)
@@ -233,7 +234,8 @@ def _expand(mgr: Manager, ins: Sequence[Axis], leaves: np.ndarray, nodes: list[N
         low, high = table[0::2], table[1::2]
         split = low != high
         n = len(nodes)
-        uniq, inverse = np.unique(low[split] * n + high[split], return_inverse=True)
+        uniq, inverse = np.unique(low[split].astype(np.int64) * n + high[split],
+                                  return_inverse=True)
         var = mgr.var(bit)
         nodes = nodes + [ite(var, nodes[b], nodes[a])
                          for a, b in zip((uniq // n).tolist(), (uniq % n).tolist(), strict=True)]
@@ -242,7 +244,7 @@ def _expand(mgr: Manager, ins: Sequence[Axis], leaves: np.ndarray, nodes: list[N
         used = np.zeros(len(nodes), dtype=bool)  # renumber the nodes still referenced
         used[table] = True
         keep = np.flatnonzero(used)
-        rank = np.cumsum(used) - 1
+        rank = np.cumsum(used, dtype=np.int32) - 1
         table = rank[table]
         nodes = [nodes[k] for k in keep.tolist()]
     return nodes[int(table[0])]
