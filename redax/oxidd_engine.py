@@ -38,8 +38,12 @@ BYTES_PER_CACHE_ENTRY = 20
 CACHE_ENTRIES = 1 << 18
 """Apply-cache entries (larger caches measured no faster on the Dubins games; 2^18 is made in
 about 4 ms, 2^20 in 15 ms, which a test suite of many small managers feels)."""
-_GC_MIN = 1 << 20
-"""No collection below this many inner nodes (collections of small stores are wasted time)."""
+_GC_MIN = 1 << 22
+"""No collection below this many inner nodes (about 150 MB). A collection also empties oxidd's
+apply cache, so each one costs the recomputation of what the cache held besides its own sweep:
+at 2^20 the two collections of the exhaustive 7-bit Dubins game cost 10-20% of its time. CUDD
+holds about 85 MB on the same game (its peak: 1.2 million nodes of 32 bytes before it collects),
+oxidd 2.6 million nodes without any collection."""
 _CHECK_EVERY = 256
 """Node operations between two looks at the node count."""
 _MAX_CAPACITY = (1 << 32) - 2
