@@ -115,11 +115,19 @@ class OxiddBDD:
         self.ops = 0
         self.names: list[str] = []
         self.index: dict[str, int] = {}
-        self._vars: dict[str, OxNode] = {}
+        self._vars: dict[str, BCDDFunction] = {}
         self._cubes: dict[frozenset[str], BCDDFunction] = {}
         self._subs: dict[tuple[tuple[str, str | bool], ...], Any] = {}
-        self.true = OxNode(self.m.true(), self)
-        self.false = OxNode(self.m.false(), self)
+
+    # The manager keeps raw functions only: an `OxNode` it held would point back at it, and the
+    # cycle would keep the whole node store alive until Python's cyclic collector ran.
+    @property
+    def true(self) -> OxNode:
+        return OxNode(self.m.true(), self)
+
+    @property
+    def false(self) -> OxNode:
+        return OxNode(self.m.false(), self)
 
     # -------------------------------------------------------------- memory
     def run(self, op: Callable[[], BCDDFunction]) -> BCDDFunction:
@@ -202,10 +210,13 @@ class OxiddBDD:
 
     # -------------------------------------------------------------- functions
     def var(self, bit: str) -> OxNode:
-        node = self._vars.get(bit)
-        if node is None:
-            node = self._vars[bit] = OxNode(self.m.var(self._var_id(bit)), self)
-        return node
+        return OxNode(self._var_f(bit), self)
+
+    def _var_f(self, bit: str) -> BCDDFunction:
+        f = self._vars.get(bit)
+        if f is None:
+            f = self._vars[bit] = self.m.var(self._var_id(bit))
+        return f
 
     def _cube_of(self, bits: Iterable[str]) -> BCDDFunction:
         key = frozenset(bits)
@@ -213,7 +224,7 @@ class OxiddBDD:
         if cube is None:
             cube = self.m.true()
             for b in sorted(key, key=self.level_of_var, reverse=True):
-                cube = self.run(lambda c=cube, b=b: self.var(b).f & c)
+                cube = self.run(lambda c=cube, b=b: self._var_f(b) & c)
             self._cubes[key] = cube
         return cube
 
@@ -248,15 +259,15 @@ class OxiddBDD:
 
     def _replacement(self, value: str | bool | OxNode) -> BCDDFunction:
         if isinstance(value, bool):
-            return self.true.f if value else self.false.f
+            return self.m.true() if value else self.m.false()
         if isinstance(value, OxNode):
             return value.f
-        return self.var(value).f
+        return self._var_f(value)
 
     def cube(self, assignment: Mapping[str, bool]) -> OxNode:
         out = self.m.true()
         for b in sorted(assignment, key=self.level_of_var, reverse=True):
-            lit = self.var(b).f if assignment[b] else ~self.var(b).f
+            lit = self._var_f(b) if assignment[b] else ~self._var_f(b)
             out = self.run(lambda o=out, lit=lit: lit & o)
         return OxNode(out, self)
 
@@ -313,7 +324,7 @@ class OxiddBDD:
         regular node); `-k` is its complement. A file loads into either engine."""
         lines: list[str] = []
         memo: dict[BCDDFunction, tuple[int | str, bool]] = {}
-        t, f = self.true.f, self.false.f
+        t, f = self.m.true(), self.m.false()
 
         def neg(tok: int | str) -> int | str:
             return {'"T"': '"F"', '"F"': '"T"'}[tok] if isinstance(tok, str) else -tok
@@ -354,7 +365,7 @@ class OxiddBDD:
         low: list[int] = []
         high: list[int] = []
         memo: dict[BCDDFunction, int] = {}
-        t, f = self.true.f, self.false.f
+        t, f = self.m.true(), self.m.false()
 
         def ref(g: BCDDFunction) -> int:
             if g == t:

@@ -125,6 +125,23 @@ def test_oxidd_collects_its_garbage_and_its_full_store_is_a_bdd_memory_error() -
 
 
 @needs_oxidd
+def test_an_oxidd_manager_and_its_node_store_go_with_their_last_reference() -> None:
+    import weakref
+
+    mgr = Manager("oxidd")
+    mgr.register("z", DynamicCover(0.0, 1.0))
+    bits = mgr.bits("z", 4)
+    u = mgr.exist(bits[:1], mgr.cube({b: True for b in bits}) | mgr.var(bits[1]))
+    raw = weakref.ref(mgr.raw)
+    gc.disable()  # no help from the cyclic collector: nothing may hold the manager in a cycle
+    try:
+        del mgr, u
+        assert raw() is None
+    finally:
+        gc.enable()
+
+
+@needs_oxidd
 def test_a_memory_cap_lowered_later_is_enforced_and_can_be_lifted() -> None:
     mgr = Manager("oxidd")
     mgr.register("z", DynamicCover(0.0, 1.0))
