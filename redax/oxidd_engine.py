@@ -8,7 +8,8 @@ CUDD in three ways that this adapter hides:
   node store;
 - its node store has a fixed capacity, chosen when the manager is made (from `max_memory`, or
   from the machine's physical memory); a full store raises `BDDMemoryError`, and so does a cap
-  set later with `configure(max_memory=...)`, checked at the same points as the collection;
+  set later with `configure(max_memory=...)`, checked before every operation while such a cap
+  is set (without one, the collection threshold is checked every 256 operations);
 - variables are numbers: bits are named, and a node's level is its variable's position.
 
 Nodes are `OxNode`s, thin wrappers with `&`, `|`, `~`, `==` and hashing (equal nodes are
@@ -113,6 +114,7 @@ class OxiddBDD:
         self.cap = self.capacity  # the node cap in force (lowered by configure(max_memory=...))
         self.gc_at = min(_GC_MIN, self.cap)
         self.ops = 0
+        self.check_every = _CHECK_EVERY  # 1 while a cap below the store's capacity is set
         self.names: list[str] = []
         self.index: dict[str, int] = {}
         self._vars: dict[str, BCDDFunction] = {}
@@ -133,7 +135,7 @@ class OxiddBDD:
     def run(self, op: Callable[[], BCDDFunction]) -> BCDDFunction:
         """`op()`, collecting garbage when due, and once more before a full store gives up."""
         self.ops += 1
-        if self.ops >= _CHECK_EVERY:
+        if self.ops >= self.check_every:
             self.ops = 0
             self.check()
         try:
@@ -174,6 +176,9 @@ class OxiddBDD:
             nodes = (int(max_memory) - CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY) // BYTES_PER_NODE
             self.cap = max(1, min(self.capacity, nodes))
             self.gc_at = min(self.gc_at, self.cap)
+            # a cap checked every 256 operations is passed at a point that moves with the
+            # number of calls made before (a run that makes fewer calls hits it later, or not)
+            self.check_every = 1 if self.cap < self.capacity else _CHECK_EVERY
 
     def memory(self) -> int:
         """Estimated bytes in use: live inner nodes and the apply cache."""
