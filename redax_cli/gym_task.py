@@ -46,8 +46,16 @@ class GymTask:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def add_task_flags(p: argparse.ArgumentParser, out: str) -> None:
-    """The flags both programs take."""
+def task_parser(doc: str, out: str, bits: int, period: int) -> argparse.ArgumentParser:
+    """The parser of a classic-control program: its grid and period (defaults `bits` and
+    `period`), then the flags every such program takes (`--out` defaults to `out`); a program
+    adds its own flags to it."""
+    p = argparse.ArgumentParser(description=doc,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bits", type=whole(2, 14), default=bits,
+                   help=f"bits per state: a (2^bits)^2 grid (default: {bits})")
+    p.add_argument("--period", type=whole(1, 20), default=period,
+                   help=f"environment steps per controller step (default: {period})")
     p.add_argument("--out", default=out, help=f"output folder (default: {out})")
     p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
                    help="sound: the interval function of the environment's own update rule; "
@@ -65,6 +73,16 @@ def add_task_flags(p: argparse.ArgumentParser, out: str) -> None:
                    help="inflation of empirical boxes (default: 0.001)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    return p
+
+
+def task_main(p: argparse.ArgumentParser, make_task: Callable[[argparse.Namespace], GymTask],
+              argv: list[str] | None) -> int:
+    """Parse `argv`, synthesize and roll out `make_task(args)`; exit code 3 when no episode
+    from the environment's resets succeeded."""
+    args = p.parse_args(argv)
+    summary = run_task(make_task(args), args)
+    return 0 if summary["from_reset"]["successes"] else 3
 
 
 def dynamics_of(task: GymTask, args: argparse.Namespace) -> Any:

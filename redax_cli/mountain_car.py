@@ -23,8 +23,7 @@ from redax.classic import (
     mountain_car_box,
 )
 from redax.system import Control, Reach, State
-from redax_cli.flags import whole
-from redax_cli.gym_task import GymTask, add_task_flags, run_task
+from redax_cli.gym_task import GymTask, task_main, task_parser
 
 
 def task(args: argparse.Namespace) -> GymTask:
@@ -63,14 +62,4 @@ def figures(folder, sol, report) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--bits", type=whole(2, 14), default=9,
-                   help="bits per state: a (2^bits)^2 grid (default: 9)")
-    p.add_argument("--period", type=whole(1, 20), default=1,
-                   help="environment steps per controller step (default: 1)")
-    add_task_flags(p, "out/mountain_car")
-    args = p.parse_args(argv)
-    summary = run_task(task(args), args)
-    return 0 if summary["from_reset"]["successes"] else 3
-
+    return task_main(task_parser(__doc__, "out/mountain_car", bits=9, period=1), task, argv)

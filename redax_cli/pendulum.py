@@ -20,7 +20,7 @@ from controllers.gym_tasks import stays_inside
 from redax.classic import pendulum_box
 from redax.system import Control, ReachAndStay, State
 from redax_cli.flags import real, whole
-from redax_cli.gym_task import GymTask, add_task_flags, run_task
+from redax_cli.gym_task import GymTask, task_main, task_parser
 
 
 def angle(obs: np.ndarray) -> np.ndarray:
@@ -68,20 +68,11 @@ def figures(folder, sol, report) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--bits", type=whole(2, 14), default=8,
-                   help="bits per state: a (2^bits)^2 grid (default: 8)")
+    p = task_parser(__doc__, "out/pendulum", bits=8, period=2)
     p.add_argument("--torques", type=whole(2, 64), default=5,
                    help="torque values, evenly spaced in [-2, 2] (default: 5)")
-    p.add_argument("--period", type=whole(1, 20), default=2,
-                   help="environment steps per controller step (default: 2)")
     p.add_argument("--theta", type=real(0.0, math.pi, open_low=True), default=0.3,
                    help="upright box |theta| <= THETA (default: 0.3)")
     p.add_argument("--omega", type=real(0.0, 8.0, open_low=True), default=1.0,
                    help="upright box |omega| <= OMEGA (default: 1.0)")
-    add_task_flags(p, "out/pendulum")
-    args = p.parse_args(argv)
-    summary = run_task(task(args), args)
-    return 0 if summary["from_reset"]["successes"] else 3
-
+    return task_main(p, task, argv)

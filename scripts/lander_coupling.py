@@ -20,9 +20,8 @@ is run under six quantifier prefixes Q, i.e. six answers to who chooses the main
 A decomposition of the 6-D game into a horizontal and a vertical game that share nothing but
 the inputs needs a non-empty invariant under "vertical-first", "robust" or "low-or-high" (the
 descent then steers by the group alone, whose powers all lie on one side of hovering); one that
-lets the
-two take turns at the main engine needs one under "alternating" (the chain chooses both
-engines on even steps and a u2 robust to every u1 on odd ones). The script then
+lets the two take turns at the main engine needs one under "alternating" (the chain chooses
+both engines on even steps and a u2 robust to every u1 on odd ones). The script then
 runs the controlled reach game to the controlled invariant and reports which fraction of the
 environment's start box (its horizontal part) each level wins: the number of steps the
 horizontal chain needs, which the descent must leave it.
