@@ -183,12 +183,14 @@ class _Game(_Sets, Generic[S]):
         raise NotImplementedError
 
     # ------------------------------------------------------------------ the algorithm
-    def iterates(self, z: Node, step: int = 0) -> Iterator[Iteration]:
-        """The fixed-point iteration from iterate `z` (reached after `step` iterations), with
-        no I/O: each `Iteration` holds `Z_{k+1}` and `pairs(Z_k)`. When an iterate repeats,
-        the predecessor may go finer (`on_fixed_point`); otherwise it is the fixed point, the
-        last one yielded."""
+    def iterates(self, z: Node | None = None, step: int = 0) -> Iterator[Iteration]:
+        """The fixed-point iteration from iterate `z` (reached after `step` iterations; default
+        `Z_0`), with no I/O: each `Iteration` holds `Z_{k+1}` and `pairs(Z_k)`. When an iterate
+        repeats, the predecessor may go finer (`on_fixed_point`); otherwise it is the fixed
+        point, the last one yielded."""
         mgr, cpre = self.mgr, self.cpre
+        if z is None:
+            z = self._init()
         ubits = cpre.control_bits
         while True:
             t0 = time.perf_counter()

@@ -1,0 +1,104 @@
+"""Measurement: how the exact 6-D landing game grows, and whether its basin reaches the resets.
+
+The landing problem of `redax.lander` on a grid of `--bits` (px, py, vx, vy, theta, omega), the
+vx, theta and omega domains narrowed to +-`--domain`, abstracted from every input cell with the
+sound enclosure of the identified model, and its reach-avoid game with the exact decomposed
+predecessor. After each step it reports the step's wall and CPU seconds, the iterate's BDD
+nodes and states, the fraction of the environment's start box (its cells) that is winning, and
+the highest py row holding a winning cell of the start box's other coordinates: how far up the
+basin has grown where the resets are. It stops at the fixed point, after `--steps`, or once
+the start box is won.
+
+    python scripts/lander_game_growth.py --bits 7,6,6,5,4,5 --domain 0.25 --out growth.json
+
+The engine is the default one (`REDAX_BDD_ENGINE=oxidd` for oxidd).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from envs import paper_to_action
+from envs.lunar_lander import DEFAULT_INITIAL
+from redax import Interface
+from redax.games import ReachAvoidGame
+from redax.lander import STATES, lander_model, lander_problem, lander_sound
+from redax.pipeline import abstract_problem, predecessor
+from redax.samplers import Exhaustive
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bits", default="7,6,6,5,4,5",
+                    help="bits of px,py,vx,vy,theta,omega (default: 7,6,6,5,4,5)")
+    ap.add_argument("--domain", type=float, default=0.25,
+                    help="half-width of the vx, theta and omega domains (the region's is .5)")
+    ap.add_argument("--period", type=int, default=None, help="frames per step (default: 9)")
+    ap.add_argument("--steps", type=int, default=40, help="game-step cap (default: 40)")
+    ap.add_argument("--out", default=None, help="write the measurements as JSON")
+    args = ap.parse_args(argv)
+    values = args.bits.split(",")
+    if len(values) != len(STATES) or not all(v.isdigit() and int(v) > 0 for v in values):
+        ap.error(f"--bits takes {len(STATES)} positive integers ({','.join(STATES)}), got "
+                 f"{args.bits!r}")
+    args.bits = dict(zip(STATES, map(int, values), strict=True))
+    if not 0 < args.domain <= 0.5:
+        ap.error(f"--domain must lie in (0, 0.5], got {args.domain}")
+    return args
+
+
+def py_rows(pb, box: dict) -> list[tuple[float, object]]:
+    """The grid's py rows as (upper edge, cells of `box` with py in that row)."""
+    space, n = pb.states["py"], pb.bits["py"]
+    width = (space.ub - space.lb) / 2 ** n
+    rows = []
+    for j in range(2 ** n):
+        lo = space.lb + j * width
+        row = {**box, "py": (lo, lo + width)}
+        rows.append((lo + width, Interface.box_pred(pb.mgr, pb.states, row, pb.bits, inner=True)))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    d = args.domain
+    region = {"vx": (-d, d), "theta": (-d, d), "omega": (-d, d)}
+    t0, c0 = time.perf_counter(), time.process_time()
+    pb = lander_problem(paper_to_action, "small", period=args.period, region=region,
+                        bits=args.bits)
+    comps = abstract_problem(pb, lander_model(region), Exhaustive(), lander_sound(),
+                             executor="serial")
+    out = {"bits": args.bits, "domain": d, "period": args.period or 9,
+           "abstraction_s": round(time.perf_counter() - t0, 1),
+           "abstraction_cpu_s": round(time.process_time() - c0, 1), "steps": []}
+    mgr, nbits = pb.mgr, sum(pb.bits.values())
+    start = dict(zip(STATES, DEFAULT_INITIAL.tolist(), strict=True))
+    reset = Interface.box_sink(mgr, pb.states, start, pb.bits).pred
+    reset_cells = mgr.count(reset, nbits)
+    others = {x: start[x] for x in STATES if x != "py"}
+    rows = py_rows(pb, others)
+    game = ReachAvoidGame(predecessor(pb, comps, "decomposed"), pb.target(), pb.safe())
+    fixed = False
+    for it in game.iterates():
+        r = it.record
+        won = mgr.count(it.z & reset, nbits) / reset_cells
+        top = max((edge for edge, row in rows if (it.z & row) != mgr.false), default=None)
+        step = {"step": r.step, "s": round(r.seconds, 1),
+                "cpu_s": round(time.process_time() - c0, 1), "nodes": r.nodes,
+                "states": r.states, "start_box_won": round(won, 4), "top_py": top}
+        out["steps"].append(step)
+        print(json.dumps(step), flush=True)
+        fixed = it.fixed_point
+        if fixed or r.step >= args.steps or won == 1.0:
+            break
+    out["fixed_point"] = fixed
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(out, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
