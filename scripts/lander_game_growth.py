@@ -1,12 +1,13 @@
-"""Measurement: how the exact 6-D landing game grows, and whether its basin reaches the resets.
+"""Measurement: how the 6-D landing game grows, and whether its basin reaches the resets.
 
 The landing problem of `redax.lander` on a grid of `--bits` (px, py, vx, vy, theta, omega), the
 vx, theta and omega domains narrowed to +-`--domain`, abstracted from every input cell with the
 sound enclosure of the identified model, and its reach-avoid game with the exact decomposed
-predecessor. After each step it reports the step's wall and CPU seconds, the iterate's BDD
-nodes and states, the fraction of the environment's start box (its cells) that is winning, and
-the highest py row holding a winning cell of the start box's other coordinates: how far up the
-basin has grown where the resets are. It stops at the fixed point, after `--steps`, or once
+predecessor (with `--max-nodes`, the coarsening one under that node budget). After each step
+it reports the step's wall and CPU seconds, the iterate's BDD nodes and states, the fraction
+of the environment's start box (its cells) that is winning, and the highest py row holding a
+winning cell of the start box's other coordinates: how far up the basin has grown where the
+resets are. It stops at the fixed point, after `--steps`, or once
 the start box is won.
 
     python scripts/lander_game_growth.py --bits 7,6,6,5,4,5 --domain 0.25 --out growth.json
@@ -37,6 +38,8 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                     help="half-width of the vx, theta and omega domains (the region's is .5)")
     ap.add_argument("--period", type=int, default=None, help="frames per step (default: 9)")
     ap.add_argument("--steps", type=int, default=40, help="game-step cap (default: 40)")
+    ap.add_argument("--max-nodes", type=int, default=None,
+                    help="coarsen the iterate above this many nodes (default: exact)")
     ap.add_argument("--out", default=None, help="write the measurements as JSON")
     args = ap.parse_args(argv)
     values = args.bits.split(",")
@@ -44,6 +47,8 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
         ap.error(f"--bits takes {len(STATES)} positive integers ({','.join(STATES)}), got "
                  f"{args.bits!r}")
     args.bits = dict(zip(STATES, map(int, values), strict=True))
+    if args.max_nodes is not None and args.max_nodes < 1:
+        ap.error(f"--max-nodes must be positive, got {args.max_nodes}")
     if not 0 < args.domain <= 0.5:
         ap.error(f"--domain must lie in (0, 0.5], got {args.domain}")
     return args
@@ -70,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                         bits=args.bits)
     comps = abstract_problem(pb, lander_model(region), Exhaustive(), lander_sound(),
                              executor="serial")
-    out = {"bits": args.bits, "domain": d, "period": args.period or 9,
+    out = {"bits": args.bits, "domain": d, "period": args.period or 9, "max_nodes": args.max_nodes,
            "abstraction_s": round(time.perf_counter() - t0, 1),
            "abstraction_cpu_s": round(time.process_time() - c0, 1), "steps": []}
     mgr, nbits = pb.mgr, sum(pb.bits.values())
@@ -79,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     reset_cells = mgr.count(reset, nbits)
     others = {x: start[x] for x in STATES if x != "py"}
     rows = py_rows(pb, others)
-    game = ReachAvoidGame(predecessor(pb, comps, "decomposed"), pb.target(), pb.safe())
+    mode = "decomposed" if args.max_nodes is None else "coarsening"
+    game = ReachAvoidGame(predecessor(pb, comps, mode, args.max_nodes), pb.target(), pb.safe())
     fixed = False
     for it in game.iterates():
         r = it.record
@@ -87,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
         top = max((edge for edge, row in rows if (it.z & row) != mgr.false), default=None)
         step = {"step": r.step, "s": round(r.seconds, 1),
                 "cpu_s": round(time.process_time() - c0, 1), "nodes": r.nodes,
-                "states": r.states, "start_box_won": round(won, 4), "top_py": top}
+                "states": r.states, "coarsened": r.coarsened, "start_box_won": round(won, 4),
+                "top_py": top}
         out["steps"].append(step)
         print(json.dumps(step), flush=True)
         fixed = it.fixed_point

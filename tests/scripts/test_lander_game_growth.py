@@ -34,6 +34,16 @@ def test_the_game_grows_monotonely_to_a_fixed_point(tmp_path):
     assert m["bits"] == {"px": 5, "py": 5, "vx": 4, "vy": 4, "theta": 3, "omega": 3}
 
 
+def test_the_coarsening_game_is_monotone_too(tmp_path):
+    out = tmp_path / "growth.json"
+    proc = run("--bits", "6,6,5,5,3,4", "--max-nodes", "2000", "--steps", "30", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    steps = json.loads(out.read_text())["steps"]
+    assert any(s["coarsened"] for s in steps)
+    states = [s["states"] for s in steps]
+    assert states == sorted(states)
+
+
 def test_a_grid_of_the_wrong_length_is_refused():
     proc = run("--bits", "5,5,4")
     assert proc.returncode == 2
