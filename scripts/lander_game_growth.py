@@ -7,8 +7,7 @@ predecessor (with `--max-nodes`, the coarsening one under that node budget). Aft
 it reports the step's wall and CPU seconds, the iterate's BDD nodes and states, the fraction
 of the environment's start box (its cells) that is winning, and the highest py row holding a
 winning cell of the start box's other coordinates: how far up the basin has grown where the
-resets are. It stops at the fixed point, after `--steps`, or once
-the start box is won.
+resets are. It stops at the fixed point, after `--steps`, or once the start box is won.
 
     python scripts/lander_game_growth.py --bits 7,6,6,5,4,5 --domain 0.25 --out growth.json
 
@@ -54,16 +53,13 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def py_rows(pb, box: dict) -> list[tuple[float, object]]:
-    """The grid's py rows as (upper edge, cells of `box` with py in that row)."""
+def py_rows(pb) -> list[tuple[float, object]]:
+    """The grid's py rows as (upper edge, the row's cells over the py bits alone)."""
     space, n = pb.states["py"], pb.bits["py"]
     width = (space.ub - space.lb) / 2 ** n
-    rows = []
-    for j in range(2 ** n):
-        lo = space.lb + j * width
-        row = {**box, "py": (lo, lo + width)}
-        rows.append((lo + width, Interface.box_pred(pb.mgr, pb.states, row, pb.bits, inner=True)))
-    return rows
+    edges = [space.lb + (j + 1) * width for j in range(2 ** n)]
+    return [(hi, Interface.box_pred(pb.mgr, {"py": space}, {"py": (hi - width, hi)}, pb.bits,
+                                    inner=True)) for hi in edges]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,22 +71,26 @@ def main(argv: list[str] | None = None) -> int:
                         bits=args.bits)
     comps = abstract_problem(pb, lander_model(region), Exhaustive(), lander_sound(),
                              executor="serial")
-    out = {"bits": args.bits, "domain": d, "period": args.period or 9, "max_nodes": args.max_nodes,
+    out = {"bits": args.bits, "domain": d, "period": pb.period, "max_nodes": args.max_nodes,
            "abstraction_s": round(time.perf_counter() - t0, 1),
            "abstraction_cpu_s": round(time.process_time() - c0, 1), "steps": []}
     mgr, nbits = pb.mgr, sum(pb.bits.values())
     start = dict(zip(STATES, DEFAULT_INITIAL.tolist(), strict=True))
     reset = Interface.box_sink(mgr, pb.states, start, pb.bits).pred
     reset_cells = mgr.count(reset, nbits)
-    others = {x: start[x] for x in STATES if x != "py"}
-    rows = py_rows(pb, others)
+    others = [x for x in STATES if x != "py"]
+    inside = Interface.box_pred(mgr, pb.states, {x: start[x] for x in others}, pb.bits,
+                                inner=True)
+    other_bits = mgr.bits_of(others)
+    rows = py_rows(pb)
     mode = "decomposed" if args.max_nodes is None else "coarsening"
     game = ReachAvoidGame(predecessor(pb, comps, mode, args.max_nodes), pb.target(), pb.safe())
     fixed = False
     for it in game.iterates():
         r = it.record
         won = mgr.count(it.z & reset, nbits) / reset_cells
-        top = max((edge for edge, row in rows if (it.z & row) != mgr.false), default=None)
+        heights = mgr.and_exists(it.z, inside, other_bits)  # the winning rows' py bits
+        top = max((edge for edge, row in rows if (heights & row) != mgr.false), default=None)
         step = {"step": r.step, "s": round(r.seconds, 1),
                 "cpu_s": round(time.process_time() - c0, 1), "nodes": r.nodes,
                 "states": r.states, "coarsened": r.coarsened, "start_box_won": round(won, 4),

@@ -1,5 +1,6 @@
-"""scripts/lander_game_growth.py on a coarse grid: the exact 6-D landing game it measures grows
-monotonely to a fixed point, its reports stay consistent, and a bad grid is refused by name."""
+"""scripts/lander_game_growth.py on coarse grids: the 6-D landing game it measures, exact or
+coarsened, grows monotonely (the exact one to a fixed point), its reports stay consistent, and
+a bad grid is refused by name."""
 
 from __future__ import annotations
 
