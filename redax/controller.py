@@ -219,6 +219,12 @@ class MemorylessController:
                 self._input_cubes.append(self.mgr.cube(assignment))
         return list(self._inputs)
 
+    def input_cubes(self) -> list[Node]:
+        """For each control combination of `inputs()`, its BDD over the control bits."""
+        self.inputs()
+        assert self._input_cubes is not None  # built by inputs()
+        return list(self._input_cubes)
+
     def input_sets(self) -> list[Node]:
         """For each control combination of `inputs()`, the BDD of the states allowing it."""
         self.inputs()
@@ -248,3 +254,13 @@ class MemorylessController:
         if extra:
             raise ControllerError(f"the set depends on {sorted(extra)}, which are not state bits")
         return grid_table(mgr, node, [(x, s, self.prec[x]) for x, s in self.states.items()])
+
+
+def with_stay(reach: MemorylessController, stay: MemorylessController) -> MemorylessController:
+    """A reach controller into the invariant Z of a safety controller, continued by it: the
+    safety inputs on Z, the reach inputs elsewhere (levels: the reach game's, level 0 is Z)."""
+    z = stay.winning
+    allowed = (stay.allowed & z) | (reach.allowed & ~z)
+    prec = {v: max(reach.prec[v], stay.prec[v]) for v in reach.prec}
+    return MemorylessController(reach.mgr, reach.states, reach.controls, prec, allowed,
+                                reach.levels, reach.kind, reach.sound and stay.sound)

@@ -32,7 +32,7 @@ import numpy as np
 
 from redax.abstraction import InterfaceSpec, Signature
 from redax.bdd import Manager
-from redax.controller import MemorylessController
+from redax.controller import MemorylessController, with_stay
 from redax.errors import SpaceError, SynthesisError, UnknownVariableError
 from redax.games import GameResult, ReachGame, SafetyGame
 from redax.grids import grid_cover
@@ -403,10 +403,4 @@ def reach_and_stay(problem: Problem, components: Mapping[str, Interface], box: B
         raise SynthesisError(f"no cell inside {dict(box)} can stay there: the invariant set is "
                              "empty (a finer grid or more controls may help)")
     reach = ReachGame(pre, stay.winning).run(steps=steps, progress=progress)
-    r, s = reach.controller, stay.controller
-    z = stay.winning.pred
-    allowed = s.allowed | (r.allowed & ~z)
-    prec = {v: max(r.prec[v], s.prec[v]) for v in r.prec}
-    both = MemorylessController(r.mgr, r.states, r.controls, prec, allowed, r.levels, "reach",
-                                r.sound and s.sound)
-    return reach, stay, both
+    return reach, stay, with_stay(reach.controller, stay.controller)
