@@ -131,6 +131,8 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
     sources = dict(references) if initial is None else {**references, INIT: initial}
     for source, sbox in sources.items():
         start = invariants[source] if source in invariants else inside(sbox).pred
+        if start == problem.mgr.false:
+            raise SynthesisError(f"the initial box {sbox} holds no whole cell of the grid")
         for target, tbox in references.items():
             if source == target:
                 steps[source, target] = flown(source, start, target, stays[target])

@@ -83,6 +83,7 @@ def forward_reach(components: Sequence[Interface], rule: Node, start: Node, step
 def cell_box(mgr: Manager, spaces: Mapping[str, Space], bits: Mapping[str, int], node: Node
              ) -> Box | None:
     """The closed box `[min lo, max hi]` per variable of the cells in `node` (None: empty)."""
+    node &= Interface.sink(mgr, spaces, None, dict(bits)).pred  # valid codes only
     if node == mgr.false:
         return None
     box: Box = {}
