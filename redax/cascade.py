@@ -1,7 +1,8 @@
 """The inner loop of a cascade: tracking a few references, with bounded switches and envelopes.
 
 A fast subsystem with states `y` and inputs `s` (autonomous under `s`) is given references
-`r_1 ... r_m`, each with a tube `T_r` (a box over y), and optionally an initial box `Y_0`.
+`r_1 ... r_m`, each with a tube `T_r` (a box over y), and optionally an initial box `Y_0`
+(covered by the cells whose closed boxes meet it, so that every point of it is a start).
 
 - Stay at r: the safety game in `T_r`; its winning set is the invariant `Inv_r`.
 - Switch from r to r' (and from `Y_0` to r'): the reach-avoid game with target `Inv_r'`
@@ -64,6 +65,7 @@ class InnerLoop:
     steps: dict[tuple[str, str], Step]
     period: int
     initial: Box | None = None
+    """The box of the cells meeting the initial box (None without one): where INIT starts."""
     seconds: dict[str, float] = field(default_factory=dict)
 
     def allowed(self, source: str) -> list[str]:
@@ -102,6 +104,11 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
     def inside(box: Box) -> Interface:
         return Interface.box_sink(problem.mgr, problem.states, box, problem.bits, inner=True)
 
+    def meeting(box: Box) -> Node:
+        """The cells whose closed box meets `box`: every point of it lies in one of them."""
+        return Interface.box_sink(problem.mgr, problem.states, box, problem.bits,
+                                  closed=True).pred
+
     stays: dict[str, MemorylessController] = {}
     invariants: dict[str, Node] = {}
     for name, tube in references.items():
@@ -130,9 +137,7 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
     steps: dict[tuple[str, str], Step] = {}
     sources = dict(references) if initial is None else {**references, INIT: initial}
     for source, sbox in sources.items():
-        start = invariants[source] if source in invariants else inside(sbox).pred
-        if start == problem.mgr.false:
-            raise SynthesisError(f"the initial box {sbox} holds no whole cell of the grid")
+        start = invariants[source] if source in invariants else meeting(sbox)
         for target, tbox in references.items():
             if source == target:
                 steps[source, target] = flown(source, start, target, stays[target])
@@ -161,7 +166,9 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
     if initial is not None and not any(s == INIT for s, _ in steps):
         raise SynthesisError(f"no reference can be reached from the initial box {initial} within "
                              f"{period} frames")
-    return InnerLoop(dict(references), invariants, steps, period, initial)
+    start_box = None if initial is None else cell_box(problem.mgr, problem.states, problem.bits,
+                                                       meeting(initial))
+    return InnerLoop(dict(references), invariants, steps, period, start_box)
 
 
 def _input_box(ctrl: MemorylessController, pairs: Node) -> Box:

@@ -94,6 +94,16 @@ def inside(ex: Explicit, box: Box) -> set[Cell]:
     return out
 
 
+def meeting(ex: Explicit, box: Box) -> set[Cell]:
+    """The cells whose closed box meets `box` (where a cascade starts from its initial box)."""
+    out = set()
+    for c in ex.cells:
+        lo, hi = ex.spaces["v"].cell_bounds(np.array([c[0]]), ex.bits["v"])
+        if lo[0] <= box["v"][1] and box["v"][0] <= hi[0]:
+            out.add(c)
+    return out
+
+
 def region(a: Box, b: Box, slack: Mapping[str, float], limits: Box) -> Box:
     lo = max(min(a["v"][0], b["v"][0]) - slack["v"], limits["v"][0])
     hi = min(max(a["v"][1], b["v"][1]) + slack["v"], limits["v"][1])
@@ -159,8 +169,10 @@ def test_every_tube_has_its_brute_force_invariant_inside_it(velocity: Velocity,
     assert sorted(ex.cells_of(loop.invariants["zero"])) == [(30,), (31,), (32,), (33,)]
 
 
-def test_the_loop_offers_every_switch_and_every_start(loop: InnerLoop) -> None:
-    assert loop.period == PERIOD and loop.initial == INITIAL
+def test_the_loop_offers_every_switch_and_every_start(velocity: Velocity, loop: InnerLoop) -> None:
+    assert loop.period == PERIOD
+    assert loop.initial == velocity.ex.hull(meeting(velocity.ex, INITIAL)) == {"v": (-0.125,
+                                                                                     0.125)}
     assert set(loop.steps) == {(s, t) for s in (*REFS, INIT) for t in REFS}
     for s in (*REFS, INIT):
         assert loop.allowed(s) == list(REFS)
@@ -176,7 +188,7 @@ def test_switch_times_and_envelopes_match_the_brute_force(velocity: Velocity,
     ex = velocity.ex
     refs = {name: tube(r) for name, r in REFS.items()}
     for (source, target), step in loop.steps.items():
-        start = (inside(ex, INITIAL) if source == INIT
+        start = (meeting(ex, INITIAL) if source == INIT
                  else ex.cells_of(loop.invariants[source]))
         want = brute_step(velocity, refs, source, start, target, PERIOD,
                           source_box=INITIAL if source == INIT else None)
@@ -204,7 +216,7 @@ def test_true_trajectories_stay_in_the_envelopes(velocity: Velocity, loop: Inner
     rng = np.random.default_rng(0)
     flown = 0
     for (source, target), step in loop.steps.items():
-        start = (inside(ex, INITIAL) if source == INIT
+        start = (meeting(ex, INITIAL) if source == INIT
                  else ex.cells_of(loop.invariants[source]))
         inv = ex.cells_of(loop.invariants[target])
         ctrl = step.controller
@@ -223,7 +235,7 @@ def test_true_trajectories_stay_in_the_envelopes(velocity: Velocity, loop: Inner
                     assert lo_a <= a <= hi_a, (source, target, k, v, a)
                     v = v + a * DT
                 flown += 1
-    assert flown == 3 * sum(len(inside(ex, INITIAL)) if s == INIT
+    assert flown == 3 * sum(len(meeting(ex, INITIAL)) if s == INIT
                             else len(ex.cells_of(loop.invariants[s])) for s, _ in loop.steps)
 
 
@@ -243,7 +255,7 @@ def test_starts_whose_switch_is_too_slow_are_dropped(velocity: Velocity) -> None
     refs = {"zero": tube(0.0), "pos": tube(0.5)}
     initial = {"v": (-0.3, -0.2)}
     period = 18
-    start = inside(ex, initial)
+    start = meeting(ex, initial)
     slow = brute_step(velocity, refs, INIT, start, "pos", period, source_box=initial)
     fast = brute_step(velocity, refs, INIT, start, "zero", period, source_box=initial)
     assert slow.frames > period >= fast.frames
@@ -308,3 +320,18 @@ def test_switch_region_is_the_widened_hull_cut_to_the_limits() -> None:
     assert switch_region(a, b, {"v": 0.125}, {}) == {"v": (-0.6875, 0.1875)}
     assert switch_region(a, b, {"v": 0.125}, {"v": (-0.6, 0.9)}) == {"v": (-0.6, 0.1875)}
     assert switch_region(b, a, {}, {}) == {"v": (-0.5625, 0.0625)}
+
+
+def test_every_point_of_the_initial_box_starts_in_a_start_cell(velocity: Velocity,
+                                                              loop: InnerLoop) -> None:
+    """Faces of the initial box and their nextafter neighbours inside it: each point's cell is
+    a start cell of the INIT steps, and the saved start box holds it."""
+    ex = velocity.ex
+    starts = meeting(ex, INITIAL)
+    lo, hi = INITIAL["v"]
+    points = [lo, hi, np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf), 0.0]
+    for step in (s for (src, _), s in loop.steps.items() if src == INIT):
+        for v in points:
+            assert step.controller.cell([v]) in starts, v
+            assert step.controller.is_winning_point([v]), v
+            assert loop.initial["v"][0] <= v <= loop.initial["v"][1]
