@@ -9,7 +9,9 @@ none, every non-blocking input. For a safety game `levels = [Z]` (every winning 
 and the allowed inputs are those that robustly keep the state in the invariant set Z.
 
 Discrete states are cell indices (a tuple in state order, or `{x: index}`) or bit assignments
-(`{bit: bool}`); points are concrete values, quantized through the state spaces.
+(`{bit: bool}`); points are concrete values, quantized through the state spaces. Inputs come
+back as `{u: value}`: the grid point of an `EmbeddedGrid` control, the declared value of a
+`DiscreteSet` with `values` (a `Control` of unevenly spaced values), the index of a plain one.
 """
 
 from __future__ import annotations
@@ -30,9 +32,10 @@ State = Sequence[int] | Mapping[str, Any]
 
 
 def _decode(space: Space, idx: int) -> Any:
-    """The value of element `idx` of a control space (grid point, integer, or cell centre)."""
+    """The value of element `idx` of a control space: a grid point, a `DiscreteSet`'s declared
+    value (the integer index when it has none), or a cell centre."""
     if isinstance(space, DiscreteSet):
-        return int(idx)
+        return int(idx) if space.values is None else float(space.values[idx])
     if isinstance(space, EmbeddedGrid):
         return float(space.points[idx])
     lo, hi = space.cell_bounds(np.array([idx]), None if space.dynamic else space.num_bits)

@@ -1,7 +1,7 @@
 """The paper's lunar lander (appendix "Lunar Lander") as a synthesis problem: landing on the pad.
 
 State `(px, py, vx, vy, theta, omega)` in the environment's normalized units, controls `u1`
-(main engine power, an index into LANDER_U1) and `u2` (side engine power in LANDER_U2), and six
+(main engine power, one of LANDER_U1) and `u2` (side engine power in LANDER_U2), and six
 interfaces with heterogeneous bits, held for `period` frames:
 
     F_px: (px, vx, theta, u) -> px+      F_vx: (vx, theta, omega, u) -> vx+
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from redax.bdd import Manager
-from redax.errors import SynthesisError
+from redax.errors import ControllerError, SynthesisError
 from redax.lander_model import LanderModel, lander_box
 from redax.overapprox import Empirical, SoundBox
 from redax.problem import Problem
@@ -49,7 +49,7 @@ LANDING_REGION = {"px": (-0.5, 0.5), "py": (-0.1875, 1.3125), "vx": (-0.5, 0.5),
                   "vy": (-0.4375, 0.5625), "theta": (-0.5, 0.5), "omega": (-0.5, 0.5)}
 LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.125, 0.125),
                   "theta": (-0.25, 0.25), "omega": (-0.25, 0.25)}
-IDLE = {"u1": 0, "u2": 0.0}
+IDLE = {"u1": 0.0, "u2": 0.0}
 """Engines off: the controls a policy falls back to outside its winning set."""
 
 
@@ -103,8 +103,9 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
     of the preset's bits (states outside `region` are lost).
 
     `to_action(u1, u2)` maps the paper's engine powers to environment actions (pass
-    `envs.paper_to_action`). Controls: `u1` indexes LANDER_U1 (a `DiscreteSet(4)`), `u2` is a
-    point of `EmbeddedGrid(3, -.5, .5)`. `target` replaces LANDING_TARGET.
+    `envs.paper_to_action`). Controls: `u1` is a main engine power of LANDER_U1 (on a
+    `DiscreteSet(4)` of its indices that carries the powers, so the controller hands back the
+    power), `u2` is a point of `EmbeddedGrid(3, -.5, .5)`. `target` replaces LANDING_TARGET.
     """
     if preset not in LANDER_PRESETS:
         raise SynthesisError(f"unknown lander preset {preset!r}; use one of {list(LANDER_PRESETS)}")
@@ -144,7 +145,17 @@ def fuel(c: Mapping[str, float]) -> float:
     """Gymnasium's fuel cost of one frame, `0.3 u1 + 0.03 |u2|`: the policy's preference among
     the allowed inputs (the side engines off where allowed, which also keeps a touchdown from
     spinning the lander for the rest of the held step)."""
-    return 0.3 * LANDER_U1[int(c["u1"])] + 0.03 * abs(float(c["u2"]))
+    return 0.3 * main_power(c) + 0.03 * abs(float(c["u2"]))
+
+
+def main_power(c: Mapping[str, float]) -> float:
+    """The main engine power `c["u1"]`, checked to be one of LANDER_U1 (the controller hands
+    back the power itself)."""
+    p = float(c["u1"])
+    if p not in LANDER_U1:
+        raise ControllerError(f"u1 = {c['u1']!r} is not a main engine power of LANDER_U1 "
+                              f"{LANDER_U1}")
+    return p
 
 
 def lander_sound() -> SoundBox:
@@ -172,11 +183,11 @@ def lander_model(region: Mapping[str, tuple[float, float]] | None = None) -> Lan
 
 def lander_action(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray]
                   ) -> Callable[[Mapping[str, float]], np.ndarray]:
-    """Lander controls `{u1: index into LANDER_U1, u2: power}` -> env action, via `to_action`
-    (`envs.paper_to_action`)."""
+    """Lander controls `{u1: main power (one of LANDER_U1), u2: side power}` -> env action, via
+    `to_action` (`envs.paper_to_action`)."""
 
     def action_of(c: Mapping[str, float]) -> np.ndarray:
-        return np.asarray(to_action(LANDER_U1[int(c["u1"])], float(c["u2"])), dtype=np.float64)
+        return np.asarray(to_action(main_power(c), float(c["u2"])), dtype=np.float64)
 
     return action_of
 

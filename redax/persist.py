@@ -27,7 +27,7 @@ from redax.automaton import Automaton
 from redax.bdd import Manager, Node, split_bit
 from redax.bundle_format import MAGIC, VERSION, canonical, decode, encode, node_table
 from redax.controller import MemorylessController
-from redax.errors import PersistError
+from redax.errors import PersistError, SpaceError
 from redax.interface import Interface
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 
@@ -48,19 +48,23 @@ def space_to_dict(space: Space) -> dict[str, Any]:
     if isinstance(space, EmbeddedGrid):
         return {"type": "EmbeddedGrid", "num": space.num, "lb": space.lb, "ub": space.ub}
     if isinstance(space, DiscreteSet):
-        return {"type": "DiscreteSet", "n": space.n}
+        out: dict[str, Any] = {"type": "DiscreteSet", "n": space.n}
+        if space.values is not None:
+            out["values"] = list(space.values)
+        return out
     raise PersistError(f"cannot save a space of type {type(space).__name__}")
 
 
 def space_from_dict(d: Mapping[str, Any]) -> Space:
-    """Inverse of `space_to_dict`."""
+    """Inverse of `space_to_dict`. A `DiscreteSet` saved without `values` (by earlier
+    releases, or a plain one) loads without them: its controller inputs are indices."""
     kinds = {"DynamicCover": DynamicCover, "FixedCover": FixedCover,
              "EmbeddedGrid": EmbeddedGrid, "DiscreteSet": DiscreteSet}
     try:
         cls = kinds[d["type"]]
         args = {k: v for k, v in d.items() if k != "type"}
         return cls(**args)
-    except (KeyError, TypeError) as exc:
+    except (KeyError, TypeError, SpaceError) as exc:
         raise PersistError(f"unknown or malformed space description {dict(d)!r}") from exc
 
 
@@ -230,7 +234,8 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
     path = os.fspath(path)
     doc, blob = _read(path, kind)
     mgr = Manager() if mgr is None else mgr
-    variables = {n: space_from_dict(d) for n, d in doc["variables"].items()}
+    variables = {n: _with_known_values(mgr, n, space_from_dict(d))
+                 for n, d in doc["variables"].items()}
     for n, s in variables.items():
         mgr.register(n, s)
     _declare_in_order(mgr, doc["order"])
@@ -240,6 +245,17 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
     except Exception as exc:  # noqa: BLE001 - dd and zlib raise several types on bad input
         raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})") from exc
     return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
+
+
+def _with_known_values(mgr: Manager, name: str, space: Space) -> Space:
+    """A `DiscreteSet` saved without values (by an earlier release) takes the values of the
+    same-sized `DiscreteSet` that `mgr` binds `name` to: the control it was built for (e.g. a
+    game checkpoint resumed into its problem's manager)."""
+    known = mgr.variables.get(name)
+    if (isinstance(space, DiscreteSet) and space.values is None
+            and isinstance(known, DiscreteSet) and known.n == space.n):
+        return known
+    return space
 
 
 def _json_roots(mgr: Manager, doc: Mapping[str, Any]) -> dict[str, Node]:
@@ -264,8 +280,8 @@ def save_interface(path: str | os.PathLike, f: Interface, **extra: Any) -> None:
         "inputs": list(f.inputs),
         "outputs": list(f.outputs),
         "prec": f.prec,
-        "meta": _jsonable(f.meta),
-        "extra": _jsonable(extra),
+        "meta": jsonable(f.meta),
+        "extra": jsonable(extra),
     }
     write_bundle(path, f.mgr, Bundle("interface", {"pred": f.pred}, f.vars, payload))
 
@@ -282,15 +298,15 @@ def load_interface(path: str | os.PathLike, mgr: Manager | None = None) -> Inter
         raise PersistError(f"{os.fspath(path)!r} lacks the interface field {exc}") from exc
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
     """Metadata as plain JSON values (numbers, strings, lists, dicts); others as their repr."""
     try:
         return json.loads(json.dumps(obj))
     except TypeError:
         if isinstance(obj, Mapping):
-            return {str(k): _jsonable(v) for k, v in obj.items()}
+            return {str(k): jsonable(v) for k, v in obj.items()}
         if isinstance(obj, list | tuple):
-            return [_jsonable(v) for v in obj]
+            return [jsonable(v) for v in obj]
         return repr(obj)
 
 
@@ -300,7 +316,7 @@ def save_controller(path: str | os.PathLike, controller: MemorylessController, *
     """Save a `MemorylessController`: its allowed pairs, its basins, spaces and precisions, plus
     `extra` metadata (how the abstraction was made, the game, the environment it is for)."""
     roots, payload = controller_parts(controller)
-    payload["extra"] = _jsonable(extra)
+    payload["extra"] = jsonable(extra)
     variables = {**controller.states, **controller.controls}
     write_bundle(path, controller.mgr, Bundle("controller", roots, variables, payload))
 
@@ -359,7 +375,7 @@ def save_automaton_controller(path: str | os.PathLike, controller: AutomatonCont
     roots.update({f"label_{n}": s.pred for n, s in controller.labels.items()})
     payload.update(automaton=controller.automaton.to_dict(), var=controller.var,
                    labels={n: {"inputs": list(s.inputs), "prec": s.prec}
-                           for n, s in controller.labels.items()}, extra=_jsonable(extra))
+                           for n, s in controller.labels.items()}, extra=jsonable(extra))
     variables = {**product.states, **product.controls}
     write_bundle(path, product.mgr, Bundle("automaton-controller", roots, variables, payload))
 

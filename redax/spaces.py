@@ -6,7 +6,7 @@
 - `FixedCover(lb, ub, bins, periodic)`: `bins` equal cells in ceil(log2 bins) bits; codes past the
   last cell lie outside the space and `space_bdd` excludes them.
 - `EmbeddedGrid(num, lb, ub)`: `num` evenly spaced points of [lb, ub] (e.g. control inputs).
-- `DiscreteSet(n)`: the integers 0..n-1.
+- `DiscreteSet(n, values)`: the integers 0..n-1 (element i standing for `values[i]`, if given).
 
 Cell i of a cover by m cells is bounded by the faces `f(i) = min(lb + i ((ub - lb) / m), ub)`,
 `f(m) = ub`: one floating-point formula that both `cell_bounds` and `index` use, so a point lies
@@ -539,13 +539,59 @@ class EmbeddedGrid(Space):
 
 @dataclass(frozen=True)
 class DiscreteSet(Space):
-    """The integers 0..n-1 in ceil(log2 n) bits."""
+    """The integers 0..n-1 in ceil(log2 n) bits; `values`, if given, names the value of each
+    element (a control's unevenly spaced values, `redax.system.Control`).
+
+    The space stays index-based (`points`, `index`, `contains`, the codes and the boxes are
+    those of the indices 0..n-1); `values` only says what a controller hands back for an
+    element (`value_of_index`)."""
 
     n: int
+    values: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if int(self.n) != self.n or self.n < 1:
             raise SpaceError(f"DiscreteSet needs a positive whole size, got {self.n}")
+        if self.values is None:
+            return
+        try:
+            vals = tuple(float(v) for v in self.values)
+        except (TypeError, ValueError) as exc:
+            raise SpaceError(f"DiscreteSet values must be numbers, got {self.values!r}") from exc
+        if len(vals) != self.n:
+            raise SpaceError(f"DiscreteSet({self.n}) needs {self.n} values, got {len(vals)}: "
+                             f"{list(vals)}")
+        if not all(math.isfinite(v) for v in vals) or len(set(vals)) != len(vals):
+            raise SpaceError(f"DiscreteSet values must be distinct and finite, got {list(vals)}")
+        object.__setattr__(self, "values", vals)
+
+    def __repr__(self) -> str:
+        extra = "" if self.values is None else f", values={self.values!r}"
+        return f"DiscreteSet(n={self.n!r}{extra})"
+
+    def value_of_index(self, idx: np.ndarray | int) -> np.ndarray:
+        """The value of each element index: `values[idx]`, or the index itself (as a float)
+        without values."""
+        i = np.asarray(idx, dtype=np.int64)
+        flat = np.atleast_1d(i)
+        bad = flat[(flat < 0) | (flat >= self.n)]
+        if len(bad):
+            raise OutOfDomainError(f"element indices {bad[:3].tolist()} are outside "
+                                   f"0..{self.n - 1}")
+        return i.astype(float) if self.values is None else np.asarray(self.values)[i]
+
+    def index_of_value(self, values: np.ndarray | float, name: str = "value") -> np.ndarray:
+        """The element index of each value (inverse of `value_of_index`; `index` without
+        values); `OutOfDomainError` naming `name` for a value that is not one of them."""
+        if self.values is None:
+            return self.index(values, name=name)
+        v = np.asarray(values, dtype=float)
+        hit = v[..., None] == np.asarray(self.values)
+        ok = hit.any(axis=-1)
+        if not np.all(ok):
+            raise OutOfDomainError(f"{name} = {np.atleast_1d(v)[~np.atleast_1d(ok)][:3].tolist()}"
+                                   f" is not one of the values {list(self.values)}")
+        return np.argmax(hit, axis=-1).astype(np.int64)
 
     @property
     def num_bits(self) -> int:

@@ -80,7 +80,8 @@ class State:
 @dataclass(frozen=True)
 class Control:
     """A control variable taking the finite set of `values` (evenly spaced ones live on an
-    `EmbeddedGrid`, others on a `DiscreteSet` of their indices)."""
+    `EmbeddedGrid`, others on a `DiscreteSet` of their indices that carries the values, so a
+    controller hands back the values themselves)."""
 
     name: str
     values: tuple[float, ...]
@@ -106,11 +107,21 @@ class Control:
         v = np.array(self.values)
         even = len(v) == 1 or np.allclose(np.diff(v), (v[-1] - v[0]) / (len(v) - 1),
                                           rtol=1e-12, atol=0.0)
-        return EmbeddedGrid(len(v), float(v[0]), float(v[-1])) if even else DiscreteSet(len(v))
+        if even:
+            return EmbeddedGrid(len(v), float(v[0]), float(v[-1]))
+        return DiscreteSet(len(v), self.values)
 
     def value(self, points: np.ndarray) -> np.ndarray:
         """The declared values of points of `space()` (grid points or indices)."""
         return np.asarray(self.values)[self.space().index(points, name=self.name)]
+
+    def value_of_input(self, inputs: np.ndarray | float) -> np.ndarray:
+        """The declared values of a controller's inputs of this control: its grid points (as
+        `value`) or, for uneven values, the values themselves (checked to be declared)."""
+        space = self.space()
+        if isinstance(space, DiscreteSet):
+            return np.asarray(self.values)[space.index_of_value(inputs, self.name)]
+        return self.value(inputs)
 
 
 @dataclass(frozen=True)
@@ -275,7 +286,7 @@ def _to_controls(controls: Sequence[Control], order: Sequence[str],
 
 def _action_of(controls: Sequence[Control]) -> Callable[[Mapping[str, float]], np.ndarray]:
     def action_of(c: Mapping[str, float]) -> np.ndarray:
-        return np.array([float(u.value(np.array([c[u.name]]))[0]) for u in controls])
+        return np.array([float(u.value_of_input(np.array([c[u.name]]))[0]) for u in controls])
 
     return action_of
 

@@ -331,6 +331,10 @@ def test_interface_precision_errors_name_the_variable(mgr: Manager) -> None:
         (lambda: EmbeddedGrid(3, 1.0, 0.0), r"finite lb <= ub, got \[1\.0, 0\.0\]"),
         (lambda: EmbeddedGrid(3, 1.0, 1.0), r"EmbeddedGrid of 3 points needs lb < ub"),
         (lambda: DiscreteSet(0), r"positive whole size, got 0"),
+        (lambda: DiscreteSet(3, (0.0, 1.0)), r"DiscreteSet\(3\) needs 3 values, got 2"),
+        (lambda: DiscreteSet(2, (0.5, 0.5)), r"distinct and finite, got \[0\.5, 0\.5\]"),
+        (lambda: DiscreteSet(2, (0.0, float("nan"))), r"distinct and finite"),
+        (lambda: DiscreteSet(2, ("a", 1.0)), r"values must be numbers"),
     ],
 )
 def test_space_construction_errors(make, pattern) -> None:

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Manager
+from redax import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Manager, OutOfDomainError
 from redax.spaces import Space
 
 EXAMPLES = settings(max_examples=100, deadline=None)
@@ -113,6 +113,30 @@ def test_discrete_set_element_is_its_own_box(n, pick) -> None:
     assert space.box_of_bits(bv) == (k, k)
     assert space.index_of_bits(bv) == k
     assert len(bv) == space.num_bits
+
+
+def test_discrete_set_values_name_the_elements_but_leave_the_indices_alone() -> None:
+    plain, named = DiscreteSet(4), DiscreteSet(4, [0.0, 0.66, 0.83, 1.0])
+    assert named.values == (0.0, 0.66, 0.83, 1.0) and plain.values is None
+    assert named != plain and hash(named) == hash(DiscreteSet(4, (0.0, 0.66, 0.83, 1.0)))
+    assert repr(plain) == "DiscreteSet(n=4)" and "values=(0.0, 0.66" in repr(named)
+    # the encoding, the points and the quantizer are the indices' (BDDs are unchanged)
+    assert named.points.tolist() == plain.points.tolist() == [0.0, 1.0, 2.0, 3.0]
+    assert named.num_bits == 2 and named.index(np.array([1, 3])).tolist() == [1, 3]
+    assert named.contains(np.array([2.0, 0.66])).tolist() == [True, False]
+    mgr = Manager()
+    mgr.register("u", named)
+    mgr.declare("u", bits=2)
+    assert named.box_bdd(mgr, "u", (1, 2)) == plain.box_bdd(mgr, "u", (1, 2))
+    # the values of indices and back
+    assert named.value_of_index(np.array([0, 2])).tolist() == [0.0, 0.83]
+    assert plain.value_of_index(3).tolist() == 3.0
+    assert named.index_of_value(np.array([0.83, 0.0])).tolist() == [2, 0]
+    assert plain.index_of_value(np.array([3.0])).tolist() == [3]
+    with pytest.raises(OutOfDomainError, match=r"u = \[0\.5\] is not one of the values"):
+        named.index_of_value(np.array([0.5, 1.0]), name="u")
+    with pytest.raises(OutOfDomainError, match=r"\[4\] are outside 0\.\.3"):
+        named.value_of_index(np.array([1, 4]))
 
 
 # ------------------------------------------------------------------------------ codes

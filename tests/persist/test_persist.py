@@ -13,8 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from controllers import ControllerPolicy
-from redax import DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
+from redax import DiscreteSet, DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
 from redax.bundle_format import MAGIC
+from redax.controller import MemorylessController
 from redax.examples import dubins_problem, dubins_sound
 from redax.persist import (
     Bundle,
@@ -24,6 +25,8 @@ from redax.persist import (
     read_document,
     save_controller,
     save_interface,
+    space_from_dict,
+    space_to_dict,
     write_bundle,
 )
 from redax.pipeline import abstract_problem, synthesize
@@ -126,6 +129,68 @@ def test_controller_files_written_with_the_game_key_still_load(tmp_path, dubins_
     _rewrite_payload(path, lambda p: p.pop("game"))
     with pytest.raises(PersistError, match="lacks the controller field 'kind'"):
         load_controller(path)
+
+
+POWERS = (0.0, 0.66, 0.83, 1.0)
+
+
+def _uneven_controller() -> MemorylessController:
+    """Over x in [0, 4) (2 bits) and u in POWERS: every input allowed everywhere but u = 0 in
+    the last cell [3, 4)."""
+    mgr = Manager()
+    x, u = DynamicCover(0.0, 4.0), DiscreteSet(4, POWERS)
+    mgr.register("x", x)
+    mgr.register("u", u)
+    mgr.declare("x", "u", bits=2)
+    off = mgr.cube({"x_0": True, "x_1": True, "u_0": False, "u_1": False})
+    return MemorylessController(mgr, {"x": x}, {"u": u}, {"x": 2, "u": 2}, ~off, [mgr.true])
+
+
+def test_discrete_set_values_round_trip_and_old_descriptions_load_as_indices():
+    named = DiscreteSet(4, POWERS)
+    d = space_to_dict(named)
+    assert d == {"type": "DiscreteSet", "n": 4, "values": list(POWERS)}
+    assert json.loads(json.dumps(d)) == d and space_from_dict(d) == named
+    assert space_to_dict(DiscreteSet(4)) == {"type": "DiscreteSet", "n": 4}  # as before
+    assert space_from_dict({"type": "DiscreteSet", "n": 4}) == DiscreteSet(4)
+    with pytest.raises(PersistError, match="malformed space description"):
+        space_from_dict({"type": "DiscreteSet", "n": 4, "values": [0.0, 1.0]})
+
+
+def test_controller_files_keep_uneven_control_values(tmp_path):
+    ctrl = _uneven_controller()
+    want = [{"u": p} for p in POWERS]
+    assert ctrl.inputs() == want and ctrl.allowed_inputs_point([1.5]) == want
+    path = tmp_path / "c.redax"
+    save_controller(path, ctrl)
+    assert read_document(path)["variables"]["u"]["values"] == list(POWERS)
+    loaded = load_controller(path)
+    assert loaded.controls["u"] == ctrl.controls["u"]
+    assert loaded.inputs() == want and loaded.allowed_inputs_point([1.5]) == want
+    assert loaded.allowed_inputs_point([3.5]) == want[1:]
+
+
+def test_controller_files_without_values_load_with_indices(tmp_path):
+    # Earlier releases saved an uneven control's space as {"type": "DiscreteSet", "n": 4}
+    # (their controllers handed back indices); such files load as they were written, and into
+    # a manager that knows the control's values (a resumed game) they take those values.
+    ctrl = _uneven_controller()
+    path = tmp_path / "old.redax"
+    save_controller(path, ctrl)
+    mgr, b = read_bundle(path)
+    write_bundle(path, mgr, Bundle(b.kind, b.roots, {**b.variables, "u": DiscreteSet(4)},
+                                   b.payload))
+    assert read_document(path)["variables"]["u"] == {"type": "DiscreteSet", "n": 4}
+    old = load_controller(path)
+    assert old.controls["u"] == DiscreteSet(4)
+    assert old.inputs() == [{"u": 0}, {"u": 1}, {"u": 2}, {"u": 3}]
+    assert old.allowed_inputs_point([3.5]) == [{"u": 1}, {"u": 2}, {"u": 3}]
+    assert all(type(u["u"]) is int for u in old.allowed_inputs_point([0.5]))
+    known = Manager()
+    known.register("u", DiscreteSet(4, POWERS))
+    into = load_controller(path, known)
+    assert into.controls["u"] == DiscreteSet(4, POWERS)
+    assert into.inputs() == [{"u": p} for p in POWERS]
 
 
 def test_truncated_file_is_rejected(tmp_path):

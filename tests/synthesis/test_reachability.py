@@ -37,6 +37,7 @@ from redax.pipeline import abstract_problem, predecessor
 from redax.problem import NEXT, Problem
 from redax.reachability import cell_box, forward_reach, least_cost_rule
 from redax.samplers import Exhaustive
+from redax.spaces import DiscreteSet
 from redax.system import Component, Control, Safety, State, build_problem, signature
 from tests.synthesis import explicit
 
@@ -227,8 +228,11 @@ class Explicit:
 
     # -------------------------------------------------------------- inputs
     def index_of(self, inp: Mapping[str, Any]) -> Cell:
-        """The input index tuple of a controller's `{u: value}`."""
-        return tuple(int(np.asarray(s.index(np.array([inp[u]]), name=u))[0])
+        """The input index tuple of a controller's `{u: value}` (grid points, or the declared
+        values of an uneven control's `DiscreteSet`)."""
+        return tuple(int(np.asarray(s.index_of_value(np.array([inp[u]]), name=u)
+                                    if isinstance(s, DiscreteSet)
+                                    else s.index(np.array([inp[u]]), name=u))[0])
                      for u, s in self.control_spaces.items())
 
     def value_of(self, j: Cell) -> np.ndarray:

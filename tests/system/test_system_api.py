@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from redax import Manager, SpaceError, SynthesisError, UnknownVariableError
+from redax import Manager, OutOfDomainError, SpaceError, SynthesisError, UnknownVariableError
 from redax.classic import pendulum_box, pendulum_step
 from redax.system import (
     ODE,
@@ -54,6 +54,38 @@ def test_uneven_controls_live_on_indices_and_keep_their_values():
     c = Control("u", (0.0, 1.0, 5.0))
     assert c.space().ncells() == 3 and c.value(np.array([0, 2])).tolist() == [0.0, 5.0]
     assert Control.grid("u", -2, 2, 5).value(np.array([-2.0, 1.0])).tolist() == [-2.0, 1.0]
+
+
+def _drift(x, u):
+    return u[:, :1]
+
+
+def test_uneven_control_values_come_back_from_the_controller(tmp_path):
+    """x+ = x + u on [0, 8] with u in {-2, -.5, 0}: the controller, its policy, the problem's
+    action map and a saved copy all speak in the declared values, not their indices."""
+    from controllers import ControllerPolicy
+    from redax.persist import load_controller, save_controller
+
+    sol = synthesize_controller([State("x", 0.0, 8.0, bits=3)],
+                                [Control("u", (-2.0, -0.5, 0.0))],
+                                ODE(_drift, tau=1.0, L=np.zeros((1, 1))),
+                                Reach({"x": (0.0, 3.0)}), progress=False, executor="serial")
+    ctrl = sol.controller
+    space = ctrl.controls["u"]
+    assert space.values == (-2.0, -0.5, 0.0) and space.points.tolist() == [0.0, 1.0, 2.0]
+    assert ctrl.inputs() == [{"u": -2.0}, {"u": -0.5}, {"u": 0.0}]
+    assert all(isinstance(u["u"], float) for u in ctrl.inputs())
+    assert ctrl.allowed_inputs_point([3.5]) == [{"u": -2.0}]
+    assert ctrl.allowed_inputs_point([1.5]) == [{"u": -0.5}, {"u": 0.0}]
+    assert ctrl.allowed_inputs(ctrl.cell([7.5])) == [{"u": -2.0}]
+    assert sol.problem.action_of({"u": -0.5}).tolist() == [-0.5]
+    with pytest.raises(OutOfDomainError, match=r"u = \[1\.0\] is not one of the values"):
+        sol.problem.action_of({"u": 1})  # an index is no value
+    assert ControllerPolicy(ctrl).actions.reshape(-1).tolist() == [-2.0, -0.5, 0.0]
+    save_controller(tmp_path / "c.redax", ctrl)
+    back = load_controller(tmp_path / "c.redax")
+    assert back.controls["u"] == space and back.inputs() == ctrl.inputs()
+    assert back.allowed_inputs_point([1.5]) == [{"u": -0.5}, {"u": 0.0}]
 
 
 def test_reach_controller_steers_the_exact_flow_into_the_target():
