@@ -10,6 +10,8 @@
 - `GymSimulator`: a Gymnasium environment with a settable state as a batched simulator;
   `SetStateOnReset`, `ScalarAction`, `stays_inside`, `terminated_success`, `entry_step`: closed
   loops on unmodified environments.
+- `CascadePolicy`: a cascade flown frame by frame (outer every N frames, inner every frame);
+  `load_policy(path)`: a saved cascade or controller file back as its policy.
 - `AutomatonPolicy`, `run_automaton`, `AutomatonReport`, `plot_automaton_runs`: the same for
   controllers with memory (automaton objectives); the shield takes them too.
 
@@ -19,15 +21,18 @@ Imports redax, numpy and gymnasium (never the environments).
 from controllers.automaton_loop import AutomatonReport, run_automaton
 from controllers.automaton_plots import plot_automaton_runs
 from controllers.automaton_policy import AutomatonPolicy
+from controllers.cascade_policy import CascadePolicy
 from controllers.gym_simulator import GymSimulator
 from controllers.gym_tasks import (
     ScalarAction,
     SetStateOnReset,
+    StatesInTurn,
     entry_step,
     stays_inside,
     terminated_success,
 )
 from controllers.hold import HoldAction
+from controllers.load import load_policy
 from controllers.plots import plot_landings, plot_validation
 from controllers.policy import ControllerPolicy
 from controllers.shield import ControllerShield
@@ -43,6 +48,6 @@ __all__ = [
     "AutomatonPolicy", "AutomatonReport", "plot_automaton_runs", "run_automaton",
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
     "plot_landings", "plot_validation", "sample_winning", "validate", "validate_from_reset",
-    "GymSimulator", "ScalarAction", "SetStateOnReset", "entry_step", "stays_inside",
-    "terminated_success",
+    "GymSimulator", "ScalarAction", "SetStateOnReset", "StatesInTurn", "entry_step",
+    "stays_inside", "terminated_success", "CascadePolicy", "load_policy",
 ]

@@ -15,7 +15,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from controllers import ControllerPolicy, HoldAction
+from controllers.hold import HoldAction
+from controllers.policy import ControllerPolicy
 from redax import MemorylessController
 from redax.errors import PersistError
 

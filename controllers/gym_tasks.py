@@ -101,3 +101,17 @@ def entry_step(trajectory: np.ndarray, inside: Callable[[np.ndarray], np.ndarray
         return None
     bad = np.flatnonzero(~ok)
     return 0 if len(bad) == 0 else int(bad[-1]) + 1
+
+
+class StatesInTurn:
+    """An `initial_state` for an environment that takes a callable: the given states, one per
+    reset, in turn (to fly chosen starts, such as winning ones, through `reset`)."""
+
+    def __init__(self, states: np.ndarray) -> None:
+        self.states = np.array(states, dtype=float)
+        self.next = 0
+
+    def __call__(self, rng: np.random.Generator) -> np.ndarray:
+        state = self.states[self.next % len(self.states)]
+        self.next += 1
+        return state.copy()

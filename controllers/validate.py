@@ -125,6 +125,12 @@ def sample_winning(controller: MemorylessController, n: int,
     return points
 
 
+def _start_level(policy: Any, obs: Any) -> int:
+    """0 where a policy with memory (no `controller`) says its start `is_winning`, else -1."""
+    is_winning = getattr(policy, "is_winning", None)
+    return 0 if is_winning is not None and is_winning(obs) else -1
+
+
 def _level(controller: MemorylessController | None, point: np.ndarray) -> int:
     if controller is None:
         return -1
@@ -194,9 +200,10 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
 
     Episode i starts from `env.reset(seed=seed + i)` with no options, as a user's rollout
     would. A start counts as winning when its state (`obs_to_state(obs)`, default the
-    observation) lies in the winning set of `winning` (default: `policy.controller`). A run
-    succeeds when the environment terminates it with `info["success"]`; the policy's own
-    fallback outside the winning set is part of the policy here and does not end the run.
+    observation) lies in the winning set of `winning` (default: `policy.controller`, or, for a
+    policy with memory such as `CascadePolicy`, its own `is_winning`). A run succeeds when the
+    environment terminates it with `info["success"]`; the policy's own fallback outside the
+    winning set is part of the policy here and does not end the run.
     `success(trajectory, terminated, truncated, info)` decides instead, for a task that defines
     success otherwise (a car that terminates at its flag, a pendulum held upright until the
     time limit); `trajectory` holds every observation of the run.
@@ -216,7 +223,7 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
             report = ValidationReport(episodes, 0, [], [], [], np.zeros((episodes, len(start))),
                                       np.zeros(episodes, dtype=bool),
                                       np.full(episodes, -1, dtype=np.int64), [])
-        level = _level(winning, start)
+        level = _level(winning, start) if winning is not None else _start_level(policy, obs)
         report.initial_states[ep] = start
         report.started_winning[ep] = level >= 0
         report.initial_levels[ep] = level
@@ -241,6 +248,8 @@ def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap
     """One closed-loop run from `obs`. `strict`: a fallback decision of the policy before the
     target was reached (level 0, or `reached(info)`) marks the run failed (it left the winning
     set); after that, and without `strict`, only the environment decides."""
+    if hasattr(policy, "reset"):
+        policy.reset()  # a policy with memory starts every episode afresh
     traj, acts = [np.array(obs, dtype=float)], []
     reason: str | None = None
     met = ok = False

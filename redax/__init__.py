@@ -3,6 +3,8 @@
 from redax.abstraction import InterfaceSpec, abstract, declare_by_sharing
 from redax.automaton import Automaton, Guard, patrol, persistence, sequence
 from redax.bdd import Manager
+from redax.cascade import InnerLoop, inner_loop
+from redax.cascade_file import load_cascade, save_cascade
 from redax.checkpoint import Checkpoint, GameCheckpoint, load_game_checkpoint
 from redax.distbuild import build_in_workers
 from redax.errors import (
@@ -58,6 +60,7 @@ from redax.persist import (
 from redax.pipeline import NodeBudget, abstract_problem, node_schedule, predecessor, synthesize
 from redax.problem import Problem
 from redax.product import Product, declare_automaton, obstacle
+from redax.reachability import cell_box, forward_reach, least_cost_rule
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
@@ -112,4 +115,6 @@ __all__ = [
     "BlackBox", "Component", "Control", "Enclosure", "ODE", "Reach", "ReachAndStay", "Safety",
     "Solution", "State", "build_problem", "grid_cover", "scots_points", "synthesize_controller",
     "LookupTable", "export_c", "export_npz", "lookup_table",
+    "InnerLoop", "cell_box", "forward_reach", "inner_loop", "least_cost_rule", "load_cascade",
+    "save_cascade",
 ]

@@ -54,6 +54,16 @@ def engine_powers(actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, np.sign(lateral) * s
 
 
+def powers_to_action(p: np.ndarray | float, s: np.ndarray | float) -> np.ndarray:
+    """Engine powers -> an action `(main, lateral)` giving them (the inverse of
+    `engine_powers`): `main = 2p - 1` (-1 for p = 0), `lateral = sign(s) max(|s|, .5+)`, where
+    `.5+` is the float just above .5 (the side engine is off at exactly .5)."""
+    p, s = np.asarray(p, dtype=float), np.asarray(s, dtype=float)
+    main = np.where(p == 0.0, -1.0, 2.0 * p - 1.0)
+    lateral = np.sign(s) * np.maximum(np.abs(s), np.nextafter(0.5, 1.0))
+    return np.stack(np.broadcast_arrays(main, lateral), axis=-1)
+
+
 def lander_frame(x: np.ndarray, p: np.ndarray, s: np.ndarray) -> np.ndarray:
     """One frame of the model from (N, 6) states under powers p, s (N,)."""
     px, py, vx, vy, th, om = x.T

@@ -3,13 +3,13 @@
 Each program is a module with `parse(argv)` and `main(argv) -> exit code`: `dubins`, `lander`,
 `rollout`, `patrol`, `sequence`; `redax_cli.main` dispatches `redax COMMAND`. The pieces they
 share: `flags` (argument types), `options` (the flags every synthesis takes), `outdir` (one
-run owns its output folder), `run` (synthesize-then-rollout, stage by stage), `closed_loop`
-(a saved controller meets its environment), `summary` (summary.json), `exits` (exit codes).
+run owns its output folder), `run` (synthesize-then-rollout, stage by stage), `summary`
+(summary.json), `exits` (exit codes).
 
 Imports envs, controllers and redax; nothing imports it.
 """
 
-from redax_cli.closed_loop import action_table, make_env, policy_for, table_maps
+from controllers.closed_loop import action_table, make_env, policy_for, table_maps
 from redax_cli.main import COMMANDS, main
 from redax_cli.run import Run, synthesize_then_rollout
 

@@ -1,16 +1,20 @@
 """Synthesize a landing controller for the pymunk lunar lander, then fly it in redax/LunarLander-v0.
 
-Pipeline: abstract the lander's free flight over a period of frames into six interfaces with
-heterogeneous bits (F_px, F_py, F_vx, F_vy, F_theta, F_omega) -- by default every input cell
-through the SOUND interval enclosure of the identified free-flight model (sound with respect to
-that model, which matches pymunk in flight to ~1e-15), or, with --overapprox empirical, by
-sampling the real pymunk simulator (bounding boxes of simulated points, inflated: EMPIRICAL) --
-run the reach game for a touchdown on the pad (redax.lander), save the controller, and fly the
-policy in closed loop, holding each action for the period: from random winning states, and from
-the environment's own reset(seed=i) distribution (engines off outside the winning set).
+--design cascade (the default): an inner attitude loop (one frame per step) under an outer
+descent loop (19 frames per step), both synthesized on sound interval enclosures of the
+identified free-flight model, saved as one controller.redax, loaded back with
+controllers.load_policy and flown frame by frame from env.reset(seed=i) and from random winning
+states (redax_cli.lander_cascade). Writes summary.json, controller.redax, landings.png,
+attitude.png, trace.png and landing.gif.
 
-Writes to --out: summary.json, controller.redax, winning_set.png, trajectories.png (from the
-winning set), landings.png (from resets, with the ground and the pad), trace.png.
+--design monolithic: the paper's one 6-D game on a --preset grid. Abstract the free flight over
+a period of frames into six interfaces with heterogeneous bits (F_px, F_py, F_vx, F_vy,
+F_theta, F_omega) -- by default every input cell through the SOUND interval enclosure of the
+identified free-flight model, or, with --overapprox empirical, by sampling the real pymunk
+simulator (bounding boxes of simulated points, inflated: EMPIRICAL) -- run the reach game for a
+touchdown on the pad (redax.lander), save the controller, and fly the policy in closed loop,
+holding each action for the period. Writes summary.json, controller.redax, winning_set.png,
+trajectories.png, landings.png, trace.png.
 """
 
 from __future__ import annotations
@@ -31,18 +35,31 @@ from redax.plot import plot_slices, plot_trace
 from redax.samplers import Exhaustive, ShiftedGrids
 from redax_cli.exits import exit_code
 from redax_cli.flags import real, whole
+from redax_cli.lander_cascade import print_cascade, run_cascade
 from redax_cli.options import add_common_flags
 from redax_cli.outdir import OutputFolder
 from redax_cli.run import synthesize_then_rollout
 from redax_cli.summary import print_summary, summary_of, write_summary
+
+MONOLITHIC_ONLY = ("preset", "period", "overapprox", "sampler", "k", "relative_margin", "pre",
+                   "min_nodes", "max_nodes", "executor", "scheduler", "workers", "chunk_size",
+                   "checkpoint", "checkpoint_every", "checkpoint_seconds", "resume",
+                   "coarsen_memory", "max_memory")
+"""The flags of the one-game design, which a cascade run refuses rather than ignores."""
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     presets = "; ".join(f"{k}: {v.purpose}" for k, v in LANDER_PRESETS.items())
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--design", choices=["cascade", "monolithic"], default="cascade",
+                   help="cascade: an inner attitude loop every frame under an outer descent "
+                        "loop every 19 frames, landing from the environment's own resets; "
+                        "monolithic: one 6-D game on a --preset grid, the paper's table "
+                        "(default: cascade)")
     p.add_argument("--preset", choices=list(LANDER_PRESETS), default="small",
-                   help=f"the grid and its objective ({presets}) (default: small)")
+                   help=f"--design monolithic: the grid and its objective ({presets}) "
+                        "(default: small)")
     p.add_argument("--period", type=whole(1), default=None,
                    help="frames per controller step (zero-order hold) (default: the preset's)")
     p.add_argument("--overapprox", choices=["sound", "empirical"], default="sound",
@@ -72,6 +89,13 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                    help="exit non-zero when the closed-loop success rate is below this")
     add_common_flags(p, default_out="out/lunar_lander")
     args = p.parse_args(argv)
+    if args.design == "cascade":
+        given = [f"--{k.replace('_', '-')}" for k in MONOLITHIC_ONLY
+                 if getattr(args, k) != p.get_default(k)]
+        if given:
+            verb = "applies" if len(given) == 1 else "apply"
+            p.error(f"{', '.join(given)} {verb} to --design monolithic only (the cascade "
+                    "samples its interval enclosures in-process and runs its games to the end)")
     preset = LANDER_PRESETS[args.preset]
     if args.sampler is None:
         args.sampler = "exhaustive" if args.overapprox == "sound" else "shifted"
@@ -94,6 +118,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
     """Synthesize, validate and write the results into `folder`; the exit code."""
+    if args.design == "cascade":
+        summary = run_cascade(args, folder)
+        write_summary(folder, summary)
+        print_cascade(summary, folder.publish())
+        return exit_code(summary, args.require_success)
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
     if args.overapprox == "sound":

@@ -26,7 +26,8 @@ from redax.persist import process_alive, remove_stale_temporaries
 
 SUMMARY = "summary.json"
 RESULTS = (SUMMARY, "controller.redax", "checkpoint.redax", "checkpoint.redax.samples.npz",
-           "winning_set.png", "trajectories.png", "trace.png")
+           "winning_set.png", "trajectories.png", "trace.png", "landings.png", "attitude.png",
+           "landing.gif")
 """Every file a program writes into its folder; `publish` removes those a run did not write."""
 
 

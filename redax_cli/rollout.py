@@ -16,10 +16,15 @@ from __future__ import annotations
 import argparse
 import json
 
+import numpy as np
+
 from controllers import ControllerPolicy, validate, validate_from_reset
+from controllers.closed_loop import make_env, policy_for, reached_by, table_maps
+from controllers.gym_tasks import StatesInTurn
+from controllers.load import load_policy
+from redax.cascade_file import KIND as CASCADE
 from redax.errors import PersistError
-from redax.persist import load_controller
-from redax_cli.closed_loop import make_env, policy_for, reached_by, table_maps
+from redax.persist import load_controller, read_document
 from redax_cli.flags import new_file, whole
 from redax_cli.summary import closed_loop_summary, from_reset_summary
 
@@ -61,6 +66,8 @@ def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: list[dict
 
     for episode, kwargs in enumerate(starts):
         obs, _ = env.reset(**kwargs)
+        if hasattr(policy, "reset"):
+            policy.reset()
         frame(episode, 0, None)
         for step in range(1, max_steps + 1):
             action = policy(obs)
@@ -82,6 +89,8 @@ def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: list[dict
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    if read_document(args.controller).get("kind") == CASCADE:
+        return _cascade(args)
     controller = load_controller(args.controller)
     meta = controller.meta
     for key in ("env_id", "actions"):
@@ -115,3 +124,33 @@ def main(argv: list[str] | None = None) -> int:
     cl = closed_loop_summary(report)
     return 0 if cl["all_met_spec"] or meta.get("abstraction", {}).get("sound") is False else 1
 
+
+
+def _cascade(args: argparse.Namespace) -> int:
+    """Replay a saved cascade frame by frame (`controllers.load_policy`)."""
+    policy = load_policy(args.controller)
+    meta = policy.meta
+    env_kwargs = dict(meta.get("env_kwargs", {}))
+    if args.from_reset:
+        env = make_env(meta["env_id"], env_kwargs)
+        starts = [{"seed": args.seed + k} for k in range(args.gif_episodes)]
+    else:
+        region = make_env(meta["env_id"], env_kwargs).unwrapped.region
+        states = policy.winning_starts(args.episodes, args.seed, within=region)
+        if not len(states):
+            raise PersistError(f"{args.controller!r}: no start wins at the initial reference")
+        env = make_env(meta["env_id"], {**env_kwargs, "initial_state": StatesInTurn(states)})
+        starts = [{"seed": args.seed + k} for k in range(min(args.gif_episodes, len(states)))]
+    report = validate_from_reset(env, policy, episodes=args.episodes, seed=args.seed)
+    print(json.dumps({"from_reset" if args.from_reset else "from_winning":
+                      from_reset_summary(report)}, indent=1))
+    print(report.summary())
+    if args.gif:
+        gif_kwargs = env_kwargs if args.from_reset else {**env_kwargs,
+                                                         "initial_state": StatesInTurn(states)}
+        n = write_gif(args.gif, {**meta, "env_kwargs": gif_kwargs}, policy, starts, 1000,
+                      args.fps)
+        print(f"wrote {n} frames to {args.gif}")
+    won = np.asarray(report.started_winning, dtype=bool)
+    failed = {f.episode for f in report.failures}
+    return 0 if all(i not in failed for i in np.flatnonzero(won)) else 1

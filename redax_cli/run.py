@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from controllers import ControllerPolicy, ValidationReport, validate, validate_from_reset
+from controllers.closed_loop import action_table, make_env, policy_for, reached_by
 from redax.bdd import is_memory_error
 from redax.checkpoint import Checkpoint
 from redax.games import GameResult
@@ -28,7 +29,6 @@ from redax.parallel import open_executor
 from redax.persist import remove_stale_temporaries, save_controller
 from redax.pipeline import abstract_problem, synthesize
 from redax.problem import Problem
-from redax_cli.closed_loop import action_table, make_env, policy_for, reached_by
 from redax_cli.exits import EXIT_INTERRUPTED, EXIT_MEMORY, memory_message, stop
 from redax_cli.options import CHECKPOINT_SHARE, check_resume, run_config
 from redax_cli.outdir import OutputFolder

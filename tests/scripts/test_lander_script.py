@@ -13,9 +13,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_tiny_lander_run_lands_from_resets_and_from_the_winning_set(tmp_path):
     out = tmp_path / "lander"
     proc = subprocess.run(
-        [sys.executable, os.path.join(ROOT, "scripts", "lunar_lander.py"), "--preset", "tiny",
-         "--out", str(out), "--episodes", "60", "--reset-episodes", "60", "--no-progress",
-         "--require-success", "0.95"],
+        [sys.executable, os.path.join(ROOT, "scripts", "lunar_lander.py"), "--design",
+         "monolithic", "--preset", "tiny", "--out", str(out), "--episodes", "60",
+         "--reset-episodes", "60", "--no-progress", "--require-success", "0.95"],
         capture_output=True, text=True, cwd=ROOT, timeout=1200,
         env={**os.environ, "MPLBACKEND": "Agg"})
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -1,0 +1,68 @@
+"""One call from a saved file to a policy: `load_policy(path)`.
+
+A cascade file (`redax.cascade_file`) becomes a `CascadePolicy` flying the model it names in its
+metadata (`extra["model"]`, see CASCADE_MODELS); a controller file becomes a
+`ControllerPolicy` with the action table, costs and idle controls its metadata holds
+(`controllers.closed_loop`), as `redax rollout` replays it.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+from controllers.cascade_policy import CascadePolicy
+from controllers.closed_loop import cheapest, table_maps
+from controllers.policy import ControllerPolicy
+from redax.cascade_file import KIND, load_cascade
+from redax.errors import PersistError
+from redax.lander_cascade import flight_action, free_flight, side_cost
+from redax.lander_model import powers_to_action
+from redax.persist import load_controller, read_document
+
+CascadeModel = Mapping[str, Any]
+CASCADE_MODELS: dict[str, CascadeModel] = {
+    "lunar_lander": {
+        "slow": (0, 2, 1, 3),  # px, vx, py, vy of the observation (px, py, vx, vy, theta, omega)
+        "fast": (4, 5),
+        "action_of": flight_action,
+        "idle_action": powers_to_action(0.0, 0.0),
+        "cost": side_cost,
+        "free_flight": free_flight,
+    },
+}
+"""How each model's cascade meets its environment: the observation columns of the outer
+states (in the outer controller's order, without `r`) and of the fast states, the action of an
+(outer, inner) input pair, the idle action, the inner cost, and the free-flight predictor."""
+
+
+def load_policy(path: str | os.PathLike, **options: Any) -> CascadePolicy | ControllerPolicy:
+    """The frame-rate policy of a saved cascade, or the policy of a saved controller
+    (`options` go to `ControllerPolicy`)."""
+    kind = read_document(path).get("kind")
+    if kind == KIND:
+        saved = load_cascade(path)
+        model = str(saved.extra.get("model", ""))
+        if model not in CASCADE_MODELS:
+            raise PersistError(f"{os.fspath(path)!r} is a cascade for the model {model!r}, "
+                               f"which this redax cannot fly (known: {list(CASCADE_MODELS)})")
+        m = CASCADE_MODELS[model]
+        policy = CascadePolicy(saved.outer, saved.inner, saved.references, saved.initial,
+                               saved.period, m["slow"], m["fast"], m["action_of"],
+                               m["idle_action"], m["cost"], saved.start_box, m["free_flight"])
+        policy.meta = saved.extra
+        return policy
+    if kind != "controller":
+        raise PersistError(f"{os.fspath(path)!r} holds a {kind!r}; load_policy reads "
+                           "controllers and cascades")
+    controller = load_controller(path)
+    meta = controller.meta
+    if not meta.get("actions"):
+        return ControllerPolicy(controller, **options)
+    action_of, cost = table_maps(os.fspath(path), controller, meta["actions"])
+    idle = meta.get("idle")
+    fallback = action_of(dict(idle)) if idle else None
+    return ControllerPolicy(controller, action_map=action_of, **{
+        "choice": cheapest(cost), "on_outside": "fallback" if idle else "raise",
+        "fallback_action": fallback, **options})

@@ -1,0 +1,129 @@
+"""The lander cascade's two models against the identified free flight, frame by frame.
+
+The inner loop is synthesized once (about 10 s); every test flies the identified model
+(`redax.lander_model.lander_frame`, which agrees with pymunk in flight) with the inner policy's
+own rule, and checks what the outer abstraction assumes: the attitude stays in its step's
+envelopes, and `DescentModel`'s frame bounds, end box and hull box contain every frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.cascade_policy import InnerTable
+from envs import paper_to_action
+from redax.bdd import Manager
+from redax.cascade import INIT, inner_loop
+from redax.interval import Interval
+from redax.lander import LANDER_U1
+from redax.lander_cascade import (
+    ATTITUDE_REGION,
+    OUTER_FRAMES,
+    REFERENCES,
+    START_ATTITUDE,
+    SWITCH_SLACK,
+    DescentModel,
+    attitude_box,
+    attitude_problem,
+    attitude_system,
+    side_cost,
+    step_bounds,
+    tube,
+)
+from redax.lander_model import engine_powers, lander_frame, powers_to_action
+from redax.overapprox import SoundBox
+from redax.pipeline import abstract_problem
+from redax.samplers import Exhaustive
+
+
+@pytest.fixture(scope="module")
+def inner():
+    mgr = Manager()
+    att = attitude_problem(mgr)
+    comps = abstract_problem(att, attitude_system(), Exhaustive(), SoundBox(attitude_box))
+    refs = {n: tube(r) for n, r in REFERENCES.items()}
+    return inner_loop(att, comps, refs, OUTER_FRAMES, cost=side_cost,
+                      initial=dict(START_ATTITUDE), slack=SWITCH_SLACK, limits=ATTITUDE_REGION)
+
+
+def test_the_inner_loop_has_the_prototype_switch_times(inner) -> None:
+    frames = {k: s.frames for k, s in inner.steps.items()}
+    assert frames[("-a", "0")] == frames[("0", "+a")] == 14
+    assert frames[("-a", "+a")] == frames[("+a", "-a")] == 19
+    assert frames[(INIT, "0")] == 19
+    assert inner.allowed(INIT) == ["0"]  # the reset box reaches +-a in more than 19 frames
+    assert all(frames[(r, r)] == 0 for r in REFERENCES)
+    mgr = inner.steps["0", "0"].controller.mgr
+    for name in REFERENCES:  # each tube is its own invariant: 16 x 64 cells
+        assert mgr.count(inner.invariants[name], 19) == 1024
+
+
+def _fly(step, table: InnerTable, x: np.ndarray, p: float) -> np.ndarray:
+    """Frames 0..N of the model from the (M, 6) states x with main power p and the inner rule."""
+    frames = [x.copy()]
+    for _ in range(len(step.boxes) - 1):
+        picks = [table.pick(row[4:6]) for row in x]
+        assert min(picks) >= 0  # every attitude is in the controller's winning set
+        s = np.array([table.inputs[j]["s"] for j in picks])
+        act = powers_to_action(np.full(len(x), p), s)
+        x = lander_frame(x, *engine_powers(act))
+        frames.append(x.copy())
+    return np.stack(frames, axis=1)  # (M, N+1, 6)
+
+
+def _starts(step, inner, rng: np.random.Generator, m: int) -> np.ndarray:
+    """m states: the slow ones spread over the region, the attitude in the step's start set
+    (rejection from the start box by the controller's winning cells)."""
+    box = inner.initial if step.source == INIT else inner.references[step.source]
+    att = []
+    table = step.controller
+    while len(att) < m:
+        th = rng.uniform(*box["theta"], size=4 * m)
+        om = rng.uniform(*box["omega"], size=4 * m)
+        for a, b in zip(th, om, strict=True):
+            if table.is_winning_point([a, b]):
+                att.append((a, b))
+    att = np.array(att[:m])
+    slow = rng.uniform([-0.4, 0.1, -0.3, -0.3], [0.4, 1.2, 0.3, 0.3], size=(m, 4))
+    return np.column_stack([slow, att])  # px, py, vx, vy, theta, omega
+
+
+@pytest.mark.parametrize("key", [("0", "0"), ("-a", "+a"), ("+a", "0"), (INIT, "0")])
+def test_attitude_stays_in_the_envelopes_and_descent_in_its_bounds(inner, key) -> None:
+    rng = np.random.default_rng(7)
+    step = inner.steps[key]
+    table = InnerTable(step.controller, side_cost)
+    model = DescentModel(inner, list(REFERENCES))
+    refs = [*REFERENCES, INIT]
+    for p in LANDER_U1:
+        x0 = _starts(step, inner, rng, 40)
+        frames = _fly(step, table, x0, p)
+        for k, box in enumerate(step.boxes):  # the inner envelopes hold on every frame
+            assert np.all(frames[:, k, 4] >= box["theta"][0])
+            assert np.all(frames[:, k, 4] <= box["theta"][1])
+            assert np.all(frames[:, k, 5] >= box["omega"][0])
+            assert np.all(frames[:, k, 5] <= box["omega"][1])
+        # the outer model's frame bounds: x_k = M_k x_0 + d_k, d_k in [lo, hi]
+        slow0 = x0[:, [0, 2, 1, 3]]  # px, vx, py, vy
+        pts = Interval(np.column_stack([slow0, np.full(len(x0), refs.index(key[0]))]))
+        u = np.column_stack([np.full(len(x0), p), np.full(len(x0),
+                                                          float(refs.index(key[1])))])
+        lo, hi = model._frames(pts, u)
+        real = frames[:, :, [0, 2, 1, 3]]
+        assert np.all(real >= lo) and np.all(real <= hi), (key, p)
+        end, hull = model.end_box(pts, u), model.hull_box(pts, u)
+        last = real[:, -1]
+        assert np.all(last >= end.lo[:, :4]) and np.all(last <= end.hi[:, :4])
+        assert np.all(end.lo[:, 2] <= real[:, 1:, 2].min(axis=1))  # py: the lowest frame
+        if model.landing[refs.index(key[0]), list(REFERENCES).index(key[1])]:
+            for c in (0, 1, 3):
+                assert np.all(hull.lo[:, c] <= real[:, :, c].min(axis=1))
+                assert np.all(hull.hi[:, c] >= real[:, :, c].max(axis=1))
+        assert step_bounds(step, p).lo.shape == (OUTER_FRAMES + 1, 4)
+
+
+def test_powers_to_action_is_the_environments_map() -> None:
+    p = np.array([0.0, 0.66, 0.83, 1.0, 0.5])
+    s = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+    assert np.array_equal(powers_to_action(p, s), paper_to_action(p, s))
