@@ -239,6 +239,18 @@ class MemorylessController:
         sets = self.input_sets()
         return np.stack([self.dense(s, max_cells) for s in sets], axis=-1)
 
+    def level_counts(self) -> list[int]:
+        """The number of valid cells first won at each level, `|B_j minus B_(j-1)|`, by BDD
+        counts: a summary of a basin of any size (no dense table)."""
+        valid = self.winning_set.valid()
+        n = len(self.state_bits)
+        counts, before = [], 0
+        for z in self.levels:
+            total = self.mgr.count(z & valid, n)
+            counts.append(total - before)
+            before = total
+        return counts
+
     def level_table(self, max_cells: int = 4_000_000) -> np.ndarray:
         """Dense int array of the level of every cell, -1 outside the winning set."""
         out = np.full(self.shape, -1, dtype=np.int32)
@@ -252,7 +264,8 @@ class MemorylessController:
         n = len(self.state_bits)
         if (1 << n) > max_cells:
             raise ControllerError(f"a dense table over {n} state bits ({1 << n} codes) exceeds "
-                                  f"max_cells = {max_cells}")
+                                  f"max_cells = {max_cells}; level_counts() and the BDD "
+                                  "queries (is_winning, level, allowed_inputs) need none")
         extra = mgr.support(node) - self._bit_set
         if extra:
             raise ControllerError(f"the set depends on {sorted(extra)}, which are not state bits")

@@ -114,7 +114,9 @@ def cascade_summary(cascade: LanderCascade, from_reset: ValidationReport | None,
             "seconds": sec["inner"], "cpu_seconds": sec["inner_cpu"],
         },
         "outer": {"bits": dict(DESCENT_BITS), "period_frames": inner.period,
-                  "seconds": sec["abstraction"] + sec["synthesis"]},
+                  "seconds": sec["abstraction"] + sec["synthesis"],
+                  "cells_won_per_level": game.controller.level_counts()
+                  if game.controller is not None else []},
         "closed_loop": closed_loop_summary(from_winning) if from_winning is not None else {
             "episodes": 0, "successes": 0, "success_rate": 0.0, "failure_reasons": {}},
         "from_reset": from_reset_summary(from_reset),

@@ -17,6 +17,7 @@ from redax import (
     EmbeddedGrid,
     Interface,
     Manager,
+    MemorylessController,
     OutOfDomainError,
     ReachAvoidGame,
     ReachGame,
@@ -151,3 +152,18 @@ def test_embedded_grid_controls_decode_to_points() -> None:
     assert list(ctrl.level_table()) == [0, 1, 1, 2, 2, 3, 3, 4]
     with pytest.raises(OutOfDomainError):
         ctrl.cell([9.0])
+
+
+def test_level_counts_summarize_the_basin_without_a_dense_table(mgr) -> None:
+    """Cells first won per level add up to the winning set, and agree with the dense table."""
+    space = DynamicCover(0.0, 1.0)
+    levels = [Interface.box_sink(mgr, {"x": space}, {"x": (0.0, 0.25)}, {"x": 3},
+                                 inner=True).pred,
+              Interface.box_sink(mgr, {"x": space}, {"x": (0.0, 0.75)}, {"x": 3},
+                                 inner=True).pred]
+    c = MemorylessController(mgr, {"x": space}, {}, {"x": 3}, levels[-1], levels)
+    assert c.level_counts() == [2, 4]
+    table = c.level_table()
+    assert [int((table == k).sum()) for k in range(2)] == c.level_counts()
+    with pytest.raises(ControllerError, match="level_counts"):
+        c.level_table(max_cells=4)
