@@ -27,6 +27,9 @@ over the step's envelopes,
 
 (`sum_{j<k} (k-j) dw_j = sum_{i=1..k} w_i - k w_0` and `th_i = th_{i-1} + H w_i`).
 
+Ceiling: a step that may rise above PY_CEILING at any frame blocks (the environment ends the
+episode there, so every frame of the step must stay below it, not only the last).
+
 Touchdown: the abstraction is free flight with `py` below the ground. The step's `py` output
 is `[min_k low(py_k), high(py_N)]`, so a step that dips below the ground at any frame meets the
 below-ground cells. Where a step may touch down (its `py` output meets a cell at or below
@@ -90,6 +93,8 @@ OUTER_FRAMES = 19
 DESCENT_REGION = {"px": (-0.5, 0.5), "vx": (-0.5, 0.5), "py": (-0.1875, 1.3125),
                   "vy": (-0.4375, 0.5625)}
 DESCENT_BITS = {"px": 7, "vx": 6, "py": 6, "vy": 6}
+PY_CEILING = 1.3
+"""The top of the environment's region (`redax/LunarLander-v0` ends an episode above it)."""
 DESCENT_ORDER = ("u1", "r", "rn", "vy", "py", "vx", "px")
 """The outer game's variable groups, top first: of five orders measured over its first eight
 steps this one was fastest (0.6 s for the eighth, against 1.3-3.9 s)."""
@@ -245,11 +250,14 @@ class DescentModel:
         return lo, hi
 
     def end_box(self, x: Interval, u: np.ndarray) -> Interval:
-        """The box after the step; py's lower end is the lowest over its frames."""
+        """The box after the step; py's lower end is the lowest over its frames. A step that
+        may rise above PY_CEILING at any of its frames (where the environment ends the
+        episode) blocks."""
         r, _, j, ok = self._rows(x, u)
         lo, hi = self._frames(x, u)
         out_lo, out_hi = lo[:, -1].copy(), hi[:, -1].copy()
         out_lo[:, 2] = lo[:, 1:, 2].min(axis=1)
+        ok &= hi[:, 1:, 2].max(axis=1) <= PY_CEILING
         rn = np.where(ok, j, _BLOCK).astype(float)
         return Interval(np.column_stack([out_lo, rn]), np.column_stack([out_hi, rn]))
 

@@ -20,6 +20,7 @@ from redax.lander import LANDER_U1
 from redax.lander_cascade import (
     ATTITUDE_REGION,
     OUTER_FRAMES,
+    PY_CEILING,
     REFERENCES,
     START_ATTITUDE,
     SWITCH_SLACK,
@@ -127,3 +128,23 @@ def test_powers_to_action_is_the_environments_map() -> None:
     p = np.array([0.0, 0.66, 0.83, 1.0, 0.5])
     s = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
     assert np.array_equal(powers_to_action(p, s), paper_to_action(p, s))
+
+
+def test_a_step_that_may_rise_above_the_ceiling_at_any_frame_blocks(inner) -> None:
+    """Ends below the ceiling but passes above it mid-step (rising, then falling back):
+    blocked; the same step from lower down is not."""
+    model = DescentModel(inner, list(REFERENCES))
+    u = np.array([[0.0, 1.0]])  # engine off for the stay at 0: up, then down
+    for py, blocked in ((1.285, True), (1.0, False)):
+        x = Interval(np.array([[0.0, 0.0, py, 0.2, 1.0]]), np.array([[0.01, 0.01, py + 0.01,
+                                                                      0.21, 1.0]]))
+        lo, hi = model._frames(x, u)
+        assert (hi[0, 1:, 2].max() > PY_CEILING) == blocked
+        assert hi[0, -1, 2] < PY_CEILING  # the last frame alone would not tell
+        assert (model.end_box(x, u).lo[0, 4] > 1e6) == blocked
+
+
+def test_the_ceiling_is_the_environments_region_top() -> None:
+    from envs import REGION
+
+    assert PY_CEILING == REGION[1, 1]
