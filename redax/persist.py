@@ -347,6 +347,8 @@ def controller_from(mgr: Manager, bundle: Bundle, payload: Mapping[str, Any], pr
     p = payload
     states = {n: bundle.variables[n] for n in p["states"]}
     controls = {n: bundle.variables[n] for n in p["controls"]}
+    for n, bits in p["prec"].items():  # a variable no root depends on is declared too
+        mgr.ensure_bits(n, int(bits))
     levels = [bundle.roots[f"{prefix}level_{k}"] for k in range(int(p["levels"]))]
     kind = p["kind"] if "kind" in p or "game" not in p else p["game"]
     return MemorylessController(mgr, states, controls, p["prec"], bundle.roots[f"{prefix}allowed"],

@@ -372,3 +372,20 @@ def test_saving_writes_nothing_but_the_file(tmp_path, monkeypatch, dubins_contro
     _problem, ctrl = dubins_controller
     save_controller(tmp_path / "c.redax", ctrl)
     assert seen == [[]] and sorted(os.listdir(tmp_path)) == ["c.redax"]
+
+
+def test_a_controller_whose_pairs_ignore_a_control_loads_with_all_its_inputs(tmp_path) -> None:
+    """No root depends on `u`'s bits: the file still declares them, and `inputs()` works."""
+    from redax import load_controller, save_controller
+
+    mgr = Manager()
+    x = DynamicCover(0.0, 1.0)
+    win = Interface.box_sink(mgr, {"x": x}, {"x": (0.0, 0.5)}, {"x": 2}, inner=True).pred
+    mgr.register("u", EmbeddedGrid(3, -1.0, 1.0))
+    mgr.ensure_bits("u", 2)
+    c = MemorylessController(mgr, {"x": x}, {"u": EmbeddedGrid(3, -1.0, 1.0)},
+                             {"x": 2, "u": 2}, win, [win])
+    save_controller(tmp_path / "c.redax", c)
+    back = load_controller(tmp_path / "c.redax")
+    assert [u["u"] for u in back.inputs()] == [-1.0, 0.0, 1.0]
+    assert len(back.allowed_inputs_point([0.1])) == 3
