@@ -250,14 +250,16 @@ class DescentModel:
         return lo, hi
 
     def end_box(self, x: Interval, u: np.ndarray) -> Interval:
-        """The box after the step; py's lower end is the lowest over its frames. A step that
-        may rise above PY_CEILING at any of its frames (where the environment ends the
-        episode) blocks."""
+        """The box after the step; py's lower end is the lowest over its frames. Where the
+        step may rise above PY_CEILING at any of its frames (the environment ends the episode
+        there), the py output blocks (F_py reads py; the other components see py only as a
+        hidden state over its whole domain, so they must not block on it)."""
         r, _, j, ok = self._rows(x, u)
         lo, hi = self._frames(x, u)
         out_lo, out_hi = lo[:, -1].copy(), hi[:, -1].copy()
         out_lo[:, 2] = lo[:, 1:, 2].min(axis=1)
-        ok &= hi[:, 1:, 2].max(axis=1) <= PY_CEILING
+        above = hi[:, 1:, 2].max(axis=1) > PY_CEILING  # only F_py, which reads py, blocks
+        out_lo[above, 2], out_hi[above, 2] = _BLOCK, _BLOCK
         rn = np.where(ok, j, _BLOCK).astype(float)
         return Interval(np.column_stack([out_lo, rn]), np.column_stack([out_hi, rn]))
 

@@ -114,9 +114,12 @@ def test_attitude_stays_in_the_envelopes_and_descent_in_its_bounds(inner, key) -
         real = frames[:, :, [0, 2, 1, 3]]
         assert np.all(real >= lo) and np.all(real <= hi), (key, p)
         end, hull = model.end_box(pts, u), model.hull_box(pts, u)
-        last = real[:, -1]
-        assert np.all(last >= end.lo[:, :4]) and np.all(last <= end.hi[:, :4])
-        assert np.all(end.lo[:, 2] <= real[:, 1:, 2].min(axis=1))  # py: the lowest frame
+        flying = end.lo[:, 2] < 1e6  # rows whose py output blocks (the ceiling) claim nothing
+        assert flying.mean() > 0.5
+        assert np.all(real[~flying, 1:, 2].max(axis=1) > 1.2)  # those may pass py 1.3
+        last = real[flying, -1]
+        assert np.all(last >= end.lo[flying, :4]) and np.all(last <= end.hi[flying, :4])
+        assert np.all(end.lo[flying, 2] <= real[flying, 1:, 2].min(axis=1))  # the lowest frame
         if model.landing[refs.index(key[0]), list(REFERENCES).index(key[1])]:
             for c in (0, 1, 3):
                 assert np.all(hull.lo[:, c] <= real[:, :, c].min(axis=1))
@@ -141,10 +144,26 @@ def test_a_step_that_may_rise_above_the_ceiling_at_any_frame_blocks(inner) -> No
         lo, hi = model._frames(x, u)
         assert (hi[0, 1:, 2].max() > PY_CEILING) == blocked
         assert hi[0, -1, 2] < PY_CEILING  # the last frame alone would not tell
-        assert (model.end_box(x, u).lo[0, 4] > 1e6) == blocked
+        end = model.end_box(x, u)
+        assert (end.lo[0, 2] > 1e6) == blocked  # the py output blocks
+        assert end.lo[0, 4] == 1.0  # r_next does not: F_r reads no py
 
 
 def test_the_ceiling_is_the_environments_region_top() -> None:
     from envs import REGION
 
     assert PY_CEILING == REGION[1, 1]
+
+
+def test_the_reference_component_blocks_only_the_switches_the_inner_loop_refuses(inner) -> None:
+    """F_r reads (r, rn) and sees the slow states as hidden, over their whole domains: it
+    blocks the two switches from the reset box that take more than 19 frames (init -> +-a)
+    and nothing else, whatever the slow states may do."""
+    from redax.abstraction import abstract
+    from redax.lander_cascade import descent_problem
+
+    problem = descent_problem(inner, inner.steps["0", "0"].controller.mgr)
+    model = DescentModel(inner, list(REFERENCES))
+    f_r = abstract(problem.mgr, problem.specs["F_r"], model, Exhaustive(),
+                   SoundBox(model.end_box))
+    assert f_r.meta["samples"] == 12 and f_r.meta["blocked_samples"] == 2
