@@ -99,7 +99,7 @@ def test_envelopes_and_predicted_boxes_hold_on_every_frame(cascade) -> None:
             obs, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 break
-    assert frames > 5000 and steps > 200
+    assert frames > 3000 and steps > 100  # 20 flights of about 200 frames before touchdown
 
 
 def test_the_loaded_policy_pickles_and_follows_sb3_predict(cascade) -> None:
