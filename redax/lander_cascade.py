@@ -131,7 +131,6 @@ class StepBounds:
 
     lo: np.ndarray
     hi: np.ndarray
-    landing_attitude: bool
 
 
 def _rho(theta: tuple[float, float]) -> tuple[float, float]:
@@ -174,8 +173,7 @@ def step_bounds(step: Step, p: float) -> StepBounds:
         pad = MODEL_PAD * (k + 1) ** 2 + 1e-12 * (1.0 + k)
         for c, v in enumerate((dpx, dvx, dpy, dvy)):
             cols_lo[k, c], cols_hi[k, c] = float(v.lo[0]) - pad, float(v.hi[0]) + pad
-    land = all(_inside(b, LANDING_TARGET) for b in step.boxes)
-    return StepBounds(cols_lo, cols_hi, land)
+    return StepBounds(cols_lo, cols_hi)
 
 
 def _sum(x: Interval) -> Interval:
@@ -193,8 +191,8 @@ def _inside(box: Mapping[str, tuple[float, float]],
 
 class DescentModel:
     """The outer loop's over-approximation: boxes of `(px, vx, py, vy, r)` after one step of
-    `inner.period` frames, for controls `(u1 power, rn index)`; `hull=True` gives the hulls
-    over the step's frames of px, vx and vy (the touchdown outputs)."""
+    `inner.period` frames, for controls `(u1 power, rn index)`: `end_box` after the step,
+    `hull_box` the hulls over the step's frames of px, vx and vy (the touchdown outputs)."""
 
     state_names = ("px", "vx", "py", "vy", "r")
     control_names = ("u1", "rn")
@@ -212,10 +210,10 @@ class DescentModel:
         for (src, dst), step in inner.steps.items():
             i, j = self.sources.index(src), self.refs.index(dst)
             self.allowed[i, j] = True
+            self.landing[i, j] = all(_inside(b, LANDING_TARGET) for b in step.boxes)
             for q, p in enumerate(LANDER_U1):
                 b = step_bounds(step, p)
                 self.lo[i, j, q], self.hi[i, j, q] = b.lo, b.hi
-                self.landing[i, j] = b.landing_attitude
         if not self.allowed.any():
             raise SynthesisError("the inner loop offers no outer step")
         lo = [DESCENT_REGION[x][0] for x in self.state_names[:4]] + [-0.5]
