@@ -4,17 +4,19 @@ A variable `x` of a cover space is the bit-vector `x_0 ... x_{n-1}`, most signif
 Bits are declared on demand; `declare("x", "x_next", bits=7)` interleaves the bits of the names it
 is given (x_0, x_next_0, x_1, x_next_1, ...), which is the order relational products want.
 
-Three engines answer the same calls: `dd.cudd` (CUDD, the default), `dd.autoref` (pure Python,
-several times slower; used with a warning where CUDD cannot be imported) and `oxidd` (the optional
-extra `redax[oxidd]`, multi-threaded; adapter in `redax.oxidd_engine`). `Manager()` takes its
-engine from the environment variable `REDAX_BDD_ENGINE` (`cudd`, `autoref` or `oxidd`) and the
-oxidd thread count from `REDAX_BDD_THREADS`, so one switch runs a whole program or test suite on
-another engine. Files written on one engine load on the others. Dynamic reordering is off unless
-asked for (CUDD and autoref only).
+Three engines answer the same calls: `oxidd` (the default, multi-threaded; adapter in
+`redax.oxidd_engine`), `dd.cudd` (CUDD, the engine with dynamic reordering) and `dd.autoref` (pure
+Python, several times slower; used with a warning where CUDD cannot be imported). `Manager()`
+takes its engine from the environment variable `REDAX_BDD_ENGINE` (`oxidd`, `cudd` or
+`autoref`), else oxidd (CUDD where oxidd is not installed, or where dynamic reordering is asked
+for), and the oxidd thread count from `REDAX_BDD_THREADS`, so one switch runs a whole program or
+test suite on another engine. Files written on one engine load on the others. Dynamic
+reordering is off unless asked for (CUDD and autoref only).
 """
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import io
 import os
@@ -32,11 +34,25 @@ from redax.errors import (
     UnknownVariableError,
 )
 
-try:  # pragma: no branch - depends on the platform's wheels
-    import dd.cudd as _cudd
-except ImportError:  # pragma: no cover - CUDD wheels exist for CPython 3.11-3.13 on Linux x86_64
-    _cudd = None
-import dd.autoref as _autoref
+
+@functools.cache
+def _cudd() -> Any:
+    """`dd.cudd`, imported on first use (dd pulls networkx, ~0.2 s of `import redax`), or None
+    where it cannot be imported."""
+    try:  # pragma: no branch - depends on the platform's wheels
+        import dd.cudd
+    except ImportError:  # pragma: no cover - CUDD wheels: CPython 3.11-3.13 on Linux x86_64
+        return None
+    return dd.cudd
+
+
+@functools.cache
+def _autoref() -> Any:
+    """`dd.autoref`, imported on first use."""
+    import dd.autoref
+
+    return dd.autoref
+
 
 Node = Any
 """A BDD node of the active backend (`dd.cudd.Function`, `dd.autoref.Function` or
@@ -47,17 +63,16 @@ ENGINE_VARIABLE = "REDAX_BDD_ENGINE"
 THREADS_VARIABLE = "REDAX_BDD_THREADS"
 
 
-def default_engine() -> str:
-    """The engine `Manager()` uses: `$REDAX_BDD_ENGINE`, or `cudd`."""
-    return os.environ.get(ENGINE_VARIABLE, "").strip() or "cudd"
-
-
-def fast_engine() -> str:
-    """The engine for a large game: `$REDAX_BDD_ENGINE` when set, otherwise oxidd where it is
-    installed (the lander's outer game runs 2.3x faster on it than on CUDD), else CUDD."""
-    if os.environ.get(ENGINE_VARIABLE, "").strip():
-        return default_engine()
-    return "oxidd" if importlib.util.find_spec("oxidd") is not None else "cudd"
+def default_engine(reordering: bool = False) -> str:
+    """The engine `Manager()` uses: `$REDAX_BDD_ENGINE` when set; otherwise oxidd where it is
+    installed (faster on every benchmark of `scripts/bench_defaults.py`), else CUDD; CUDD also
+    when dynamic `reordering` is asked for, which oxidd does not have."""
+    chosen = os.environ.get(ENGINE_VARIABLE, "").strip()
+    if chosen:
+        return chosen
+    if reordering or importlib.util.find_spec("oxidd") is None:
+        return "cudd"
+    return "oxidd"
 
 
 def _default_threads() -> int:
@@ -97,12 +112,27 @@ class NodeTable:
     roots: dict[str, int]
 
 
+@dataclass
+class GroupLayout:
+    """The variable groups of a manager, in declaration order: each group's names (a variable,
+    its aliases and its `_next` copy, bits interleaved), which groups are controls, how many
+    components read each, and whether the order was given (`explicit`) or is the default one,
+    which a game may change by measurement (`redax.order_probe`); `chosen` records that choice.
+    """
+
+    groups: dict[str, list[str]]
+    controls: set[str]
+    reads: dict[str, int]
+    explicit: bool
+    chosen: dict[str, Any] | None = None
+
+
 class Manager:
     """A BDD manager with named multi-bit variables and a registry of their spaces.
 
     Parameters:
-        backend: "cudd", "autoref" or "oxidd"; None (default) reads `REDAX_BDD_ENGINE`
-            (unset: "cudd", which falls back to "autoref" with a warning).
+        backend: "oxidd", "cudd" or "autoref"; None (default): `default_engine(reordering)`
+            (`REDAX_BDD_ENGINE`, else oxidd; "cudd" falls back to "autoref" with a warning).
         max_memory: hard cap in bytes on the engine's memory; past it operations raise
             `BDDMemoryError` (not enforced on autoref).
         reordering: enable dynamic variable reordering (off by default: set the order
@@ -119,10 +149,10 @@ class Manager:
         reordering: bool = False,
         threads: int | None = None,
     ) -> None:
-        backend = default_engine() if backend is None else backend
+        backend = default_engine(reordering) if backend is None else backend
         if backend not in ENGINES:
             raise EngineError(f"unknown BDD backend {backend!r}; use one of {', '.join(ENGINES)}")
-        if backend == "cudd" and _cudd is None:  # pragma: no cover
+        if backend == "cudd" and _cudd() is None:  # pragma: no cover
             warnings.warn(
                 "dd.cudd is not available on this platform; falling back to dd.autoref "
                 "(pure Python, 5-8x slower)",
@@ -143,13 +173,15 @@ class Manager:
             self.threads = _default_threads() if threads is None else threads
             self._bdd = OxiddBDD(threads=self.threads, max_memory=max_memory)
         else:
-            self._bdd = _cudd.BDD() if backend == "cudd" else _autoref.BDD()
+            self._bdd = _cudd().BDD() if backend == "cudd" else _autoref().BDD()
         self._bdd.configure(reordering=reordering)
         if max_memory is not None:
             self.set_max_memory(max_memory)
         self._nbits: dict[str, int] = {}
         self._spaces: dict[str, Any] = {}
         self._partners: dict[str, tuple[str, ...]] = {}
+        self.layout: GroupLayout | None = None
+        """The groups `redax.abstraction.declare_by_sharing` declared (None before)."""
 
     # ------------------------------------------------------------------ settings
     def set_max_memory(self, max_memory: int) -> None:
@@ -173,9 +205,9 @@ class Manager:
                 raise EngineError("oxidd cannot sift: give the order (bit name -> level)")
             self._bdd.reorder(dict(order))
         elif self.backend == "cudd":
-            _cudd.reorder(self._bdd, None if order is None else dict(order))
+            _cudd().reorder(self._bdd, None if order is None else dict(order))
         else:
-            _autoref.reorder(self._bdd, None if order is None else dict(order))
+            _autoref().reorder(self._bdd, None if order is None else dict(order))
 
     # ------------------------------------------------------------------ variables
     def register(self, name: str, space: Any) -> None:
@@ -233,6 +265,21 @@ class Manager:
         if self._nbits.get(name, 0) < bits:
             self.declare(*self._partners.get(name, (name,)), bits=bits)
 
+    def group_order(self) -> list[str]:
+        """The groups of `layout`, top first (by the level of their top bit); [] without one."""
+        if self.layout is None:
+            return []
+        tops = {g: min((self.level_of(b) for n in names for b in self.bits(n)), default=0)
+                for g, names in self.layout.groups.items()}
+        return sorted(tops, key=tops.__getitem__)
+
+    def order_record(self) -> dict[str, Any]:
+        """What a summary records of the variable order: the groups top first, whether the
+        order was given, and the choice a game made between the default layouts (or None)."""
+        lay = self.layout
+        return {"groups": self.group_order(), "given": bool(lay and lay.explicit),
+                "chosen_by_game": None if lay is None else lay.chosen}
+
     def declared_bits(self, name: str) -> int:
         """How many bits of `name` are declared."""
         return self._nbits.get(name, 0)
@@ -284,7 +331,7 @@ class Manager:
         if not bits:
             return u & v
         if self.backend == "cudd":
-            return _cudd.and_exists(u, v, bits)
+            return _cudd().and_exists(u, v, bits)
         if self.backend == "oxidd":
             return self._bdd.and_exists(u, v, bits)
         return self._bdd.exist(bits, u & v)

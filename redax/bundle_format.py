@@ -12,7 +12,6 @@ Version 1 files were one JSON document with dd's JSON dump inside; `redax.persis
 
 from __future__ import annotations
 
-import hashlib
 import json
 import zlib
 from collections.abc import Mapping
@@ -35,6 +34,8 @@ def canonical(body: Mapping[str, Any]) -> bytes:
 
 
 def _checksum(header: bytes, blob: bytes) -> str:
+    import hashlib  # imported on use: its OpenSSL start-up is a few ms of `import redax`
+
     return hashlib.sha256(header + b"\n" + blob).hexdigest()
 
 

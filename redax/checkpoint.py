@@ -17,11 +17,9 @@ interface of a system, and a task whose inputs changed is simply sampled again.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import time
-import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -160,6 +158,8 @@ def checkpoint_config(path: str | os.PathLike) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------ sampling
 def task_key(arrays: tuple, extra: str) -> str:
     """SHA-256 of a task's arguments (arrays by dtype, shape and bytes; others by repr)."""
+    import hashlib  # imported on use, like zipfile: `import redax` stays light
+
     h = hashlib.sha256(extra.encode())
     for a in arrays:
         if isinstance(a, np.ndarray):
@@ -182,6 +182,8 @@ class SamplingCheckpoint:
         self._unsaved, self._last, self._cost = 0, time.monotonic(), 0.0
         path = self.checkpoint.path
         if os.path.exists(path):
+            import zipfile
+
             try:
                 parts: dict[str, dict[int, np.ndarray]] = {}
                 with np.load(path) as data:

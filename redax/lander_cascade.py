@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from redax.abstraction import Signature, abstract
-from redax.bdd import Manager, fast_engine
+from redax.bdd import Manager
 from redax.cascade import INIT, InnerLoop, Step, inner_loop
 from redax.errors import SynthesisError
 from redax.games import GameResult, IterationRecord, ReachAvoidGame
@@ -368,10 +368,10 @@ def synthesize_lander_cascade(*, mgr: Manager | None = None, steps: int | None =
                               callback: Callable[[IterationRecord], None] | None = None
                               ) -> LanderCascade:
     """The inner attitude loop, the outer descent abstraction and its reach-avoid game, in one
-    manager (default: a new one on `fast_engine()`); `start` is the attitude box of the
+    manager (default: a new `Manager()`, on the default engine); `start` is the attitude box of the
     resets (START_ATTITUDE), `bits` replaces some of DESCENT_BITS, `steps` caps the outer game,
     `callback` sees each outer iteration."""
-    mgr = Manager(backend=fast_engine()) if mgr is None else mgr
+    mgr = Manager() if mgr is None else mgr
     seconds: dict[str, float] = {}
     clock = _Clock(seconds)
     with clock("inner"):

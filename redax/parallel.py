@@ -26,15 +26,14 @@ from __future__ import annotations
 import os
 import pickle
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
-
-from tqdm.auto import tqdm
+from typing import TYPE_CHECKING, Any
 
 from redax.errors import RedaxError
+
+if TYPE_CHECKING:  # imported where used: concurrent.futures pulls multiprocessing and logging
+    from concurrent.futures import Future, ProcessPoolExecutor
 
 ExecutorChoice = Any
 """An `Executor`, a `LocalPool`, a `DaskExecutor` / `RayExecutor`, or "serial" (in-process),
@@ -91,6 +90,8 @@ class LocalPool:
 
     def pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
+            from concurrent.futures import ProcessPoolExecutor
+
             self._pool = ProcessPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
         return self._pool
 
@@ -270,12 +271,17 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
     if pool is None and kind != "serial" and not hasattr(executor, "submit"):
         raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
                          "or 'auto' (open_executor makes Dask and Ray ones)")
-    bar = tqdm(total=len(tasks), desc=desc, disable=not progress, leave=False)
+    bar = None
+    if progress:  # tqdm only then: it pulls asyncio and importlib.metadata (0.08 s)
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(tasks), desc=desc, leave=False)
     out: dict[int, Any] = {}
 
     def keep(i: int, r: Any) -> None:
         out[i] = r
-        bar.update()
+        if bar is not None:
+            bar.update()
         if on_result is not None:
             on_result(i, r)
 
@@ -290,13 +296,17 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
             futures = {executor.submit(fn, handle, *t): i for i, t in enumerate(tasks)}
             _collect(futures, keep)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     return [out[i] for i in range(len(tasks))]
 
 
 def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any, pool: LocalPool,
               keep: Callable[[int, Any], None], out: dict[int, Any]) -> None:
     """Local pool; a pool whose worker died is replaced and the unfinished tasks run again."""
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
     for attempt in range(POOL_RESTARTS + 1):
         todo = [i for i in range(len(tasks)) if i not in out]
         if not todo:
@@ -325,6 +335,8 @@ def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any, pool:
 
 def _collect(futures: dict[Future, int], keep: Callable[[int, Any], None]) -> None:
     """Hand each result to `keep` as it completes; the first failure is raised."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     pending = set(futures)
     try:
         while pending:

@@ -14,11 +14,9 @@ Loading works in a fresh process and a fresh manager, and names what is wrong wi
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 import re
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, BinaryIO
@@ -90,6 +88,8 @@ def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None], suf
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
+    import tempfile  # imported on use, like hashlib: `import redax` stays light
+
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{TEMP_PREFIX}{os.getpid()}-", suffix=suffix)
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -171,6 +171,8 @@ def _json_file(mgr: Manager, bundle: Bundle, body: dict[str, Any]) -> bytes:
     body = {**body, "format_version": 1, "bdd": mgr.dumps(roots) if roots else ""}
     if constants:
         body["constants"] = constants
+    import hashlib
+
     canon = canonical(body)  # serialized once: the checksum's text is the file's
     checksum = hashlib.sha256(canon).hexdigest()
     return canon[:-1] + f',"checksum":"{checksum}"}}'.encode()
@@ -222,6 +224,8 @@ def _json_document(raw: bytes, path: str) -> dict[str, Any]:
         ) from exc
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PersistError(f"{path!r} is not a redax file (no 'format': 'redax' header)")
+    import hashlib
+
     checksum = doc.pop("checksum", None)
     if doc.get("format_version") == 1 and checksum != hashlib.sha256(canonical(doc)).hexdigest():
         raise PersistError(f"{path!r} is corrupt: its checksum does not match its contents")

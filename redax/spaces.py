@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import ClassVar
 
 import numpy as np
@@ -245,6 +244,8 @@ class _Interval(Space):
         exact), so a prefix of a bit-vector names the union of the finer cells below it.
         """
         i = np.asarray(idx, dtype=np.int64)
+        if i.size and 0 <= i.min() and i.max() < m:  # no turns: skip the integer division
+            return np.minimum(self.lb + i * (self.period / m), self.ub)[()]
         turns, k = np.divmod(i, m)
         face = np.minimum(self.lb + k * (self.period / m), self.ub) + turns * self.period
         return np.where(i == m, self.ub, face)[()]
@@ -338,6 +339,8 @@ class _Interval(Space):
             if self.periodic or not clip:
                 raise OutOfDomainError(f"box of {name} [{a}, {b}] is not finite")
         if self.periodic:
+            from fractions import Fraction  # here: fractions pulls decimal
+
             # b < a writes a wrap-around box; b - a >= ub - lb (exactly) covers the circle
             if b >= a and Fraction(b) - Fraction(a) >= Fraction(self.ub) - Fraction(self.lb):
                 return [(0, m - 1)]

@@ -22,7 +22,7 @@ from controllers.closed_loop import make_env
 from controllers.gym_tasks import StatesInTurn
 from controllers.load import load_policy
 from controllers.validate import ValidationReport
-from redax.bdd import Manager, fast_engine
+from redax.bdd import Manager
 from redax.cascade_file import save_cascade
 from redax.lander_cascade import (
     CONTACT_HEIGHT,
@@ -56,7 +56,7 @@ def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, Any
     """Synthesize, save, load back and fly the cascade into `folder`; the summary (the caller
     writes it)."""
     progress = not args.no_progress
-    mgr = Manager(backend=fast_engine())
+    mgr = Manager()
     cascade = synthesize_lander_cascade(mgr=mgr, steps=args.steps, progress=progress)
     game = cascade.game
     env_kwargs = {"engine_noise": args.engine_noise}

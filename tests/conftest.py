@@ -5,9 +5,9 @@ Hypothesis strategies for random spaces, signatures and interfaces live in `test
 of `tests`, and helpers are imported by their full name (`from tests.synthesis.drift import ...`).
 
 The BDD engine of every `Manager()` in the suite (and in the scripts it runs) is one switch:
-`--bdd-engine=oxidd` on the command line, or `REDAX_BDD_ENGINE=oxidd` in the environment
-(`cudd` by default; `autoref` and `oxidd` are the others). The core tests run on that engine and
-on `autoref` as well (tests/core/conftest.py).
+`--bdd-engine=cudd` on the command line, or `REDAX_BDD_ENGINE=cudd` in the environment
+(oxidd by default, as in `Manager()`; `autoref` and `cudd` are the others). The core tests run
+on that engine and on `autoref` as well (tests/core/conftest.py).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--bdd-engine", choices=ENGINES, default=None,
-                     help=f"BDD engine of every Manager() (default: ${ENGINE_VARIABLE} or cudd)")
+                     help=f"BDD engine of every Manager() (default: ${ENGINE_VARIABLE} or oxidd)")
 
 
 def pytest_configure(config: pytest.Config) -> None:

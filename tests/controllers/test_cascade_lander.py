@@ -9,7 +9,6 @@ model predicted from its start cell; the loaded policy pickles and follows SB3's
 
 from __future__ import annotations
 
-import os
 import pickle
 from collections import Counter
 
@@ -21,7 +20,7 @@ import envs  # noqa: F401  (registers redax/LunarLander-v0)
 from controllers import validate_from_reset
 from controllers.cascade_policy import CascadePolicy
 from controllers.load import load_policy
-from redax.bdd import ENGINE_VARIABLE
+from redax.bdd import default_engine
 from redax.cascade_file import save_cascade
 from redax.interval import Interval
 from redax.lander_cascade import REFERENCES, DescentModel, synthesize_lander_cascade
@@ -29,10 +28,9 @@ from redax.lander_cascade import REFERENCES, DescentModel, synthesize_lander_cas
 RESETS = 200
 
 pytestmark = pytest.mark.skipif(
-    os.environ.get(ENGINE_VARIABLE, "").strip() == "oxidd",
-    reason="the cascade synthesizes on fast_engine(), oxidd already in the default run; CI "
-           "runs the suite a second time with REDAX_BDD_ENGINE=oxidd, and this module would "
-           "repeat the same minutes of synthesis there")
+    default_engine() != "oxidd",
+    reason="the full cascade synthesis runs in the default (oxidd) run; on CUDD the same game "
+           "takes twice the minutes and checks nothing the engine tests do not")
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from redax import DynamicCover, Interface, Manager
-from redax.bdd import ENGINE_VARIABLE, THREADS_VARIABLE
+from redax.bdd import ENGINE_VARIABLE, THREADS_VARIABLE, default_engine
 from redax.errors import BDDMemoryError, EngineError
 from redax.persist import load_interface, save_interface
 from tests.strategies import table_bdd, tables
@@ -195,6 +195,16 @@ def test_the_engine_switch_and_what_engines_refuse(monkeypatch: pytest.MonkeyPat
             Manager("oxidd", reordering=True)
         with pytest.raises(EngineError, match="cannot sift"):
             Manager("oxidd", threads=1).reorder()
+
+
+def test_the_default_engine_is_oxidd_and_cudd_where_reordering_is_asked(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(ENGINE_VARIABLE, raising=False)
+    assert default_engine() == ("oxidd" if HAVE_OXIDD else "cudd")
+    assert Manager().backend == default_engine()
+    assert Manager(reordering=True).backend == "cudd"
+    monkeypatch.setenv(ENGINE_VARIABLE, "cudd")
+    assert Manager().backend == "cudd"
 
 
 @pytest.mark.parametrize("engine", ENGINES)
