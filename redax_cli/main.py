@@ -8,6 +8,7 @@
     redax sequence [flags]    Dubins visit of three regions in order (reach on a product)
     redax pendulum [flags]    Gymnasium's Pendulum-v1: swing up and stay upright
     redax mountain-car [flags]  Gymnasium's MountainCar-v0: reach the flag
+    redax scots-vehicle [flags]  SCOTS v0.2's vehicle benchmark, beside SCOTS's figures
 
 `python -m redax_cli ...` is the same command.
 """
@@ -23,7 +24,8 @@ COMMANDS = {"dubins": "redax_cli.dubins", "lander": "redax_cli.lander",
             "rollout": "redax_cli.rollout", "export": "redax_cli.export",
             "patrol": "redax_cli.patrol", "sequence": "redax_cli.sequence",
             "pendulum": "redax_cli.pendulum",
-            "mountain-car": "redax_cli.mountain_car"}
+            "mountain-car": "redax_cli.mountain_car",
+            "scots-vehicle": "redax_cli.scots_vehicle"}
 """Each subcommand and the module whose `main(argv)` runs it."""
 
 
