@@ -42,7 +42,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from redax.bdd import Manager
+from redax.bdd import GroupLayout, Manager
 from redax.checkpoint import CheckpointLike, SamplingCheckpoint, task_key
 from redax.errors import (
     NotRefinableError,
@@ -459,13 +459,32 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
     names = sorted(groups, key=lambda n: -reads.get(n, 0))
     if order is not None:
         names = [n for n in order if n in groups] + [n for n in names if n not in order]
+    fresh = []
     for n in names:
         group = sorted(groups[n], key=lambda v: v in outputs)  # inputs first
         for g in group:
             mgr.register(g, spaces[g][0])
         if all(mgr.declared_bits(g) == 0 for g in group):
             mgr.declare(*group, bits=max(spaces[g][1] for g in group))
+            fresh.append(n)
+    produced = {spec.source(o) for spec in specs for o in spec.outputs}
+    _record_layout(mgr, {n: sorted(groups[n], key=lambda v: v in outputs)
+                         for n in groups if n in fresh},
+                   {n for n in fresh if n not in produced}, reads, order is not None)
     return names
+
+
+def _record_layout(mgr: Manager, groups: dict[str, list[str]], controls: set[str],
+                   reads: dict[str, int], explicit: bool) -> None:
+    """Add the newly declared `groups` to `mgr.layout` (see `redax.bdd.GroupLayout`)."""
+    if not groups:
+        return
+    if mgr.layout is None:
+        mgr.layout = GroupLayout({}, set(), {}, explicit)
+    mgr.layout.groups.update(groups)
+    mgr.layout.controls |= controls
+    mgr.layout.reads.update({n: reads.get(n, 0) for n in groups})
+    mgr.layout.explicit = mgr.layout.explicit or explicit
 
 
 def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "auto"

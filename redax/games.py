@@ -27,9 +27,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Generic, NamedTuple, TypeVar
-
-from tqdm.auto import tqdm
+from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
 
 from redax.bdd import Node, is_memory_error
 from redax.checkpoint import (
@@ -45,6 +43,10 @@ from redax.controller import MemorylessController
 from redax.errors import SignatureMismatchError, SynthesisError, UnknownVariableError
 from redax.interface import Interface
 from redax.predecessors import Predecessor
+from redax.order_probe import order_probe
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 S = TypeVar("S")
 """A game's own bookkeeping beside its iterate (e.g. the basins of a reach game)."""
@@ -192,12 +194,15 @@ class _Game(_Sets, Generic[S]):
         if z is None:
             z = self._init()
         ubits = cpre.control_bits
+        probe = order_probe(mgr)
         while True:
             t0 = time.perf_counter()
             pairs = cpre.pairs_node(z)
             znew = self._update(z, mgr.exist(ubits, pairs))
             fixed = znew == z and not cpre.on_fixed_point()
             step += 1
+            if probe is not None and not probe.done:
+                probe.measured(znew, pairs)
             yield Iteration(znew, pairs, self._record(step, znew, time.perf_counter() - t0,
                                                       cpre.last_coarsened), fixed)
             if fixed:
@@ -332,6 +337,8 @@ class _Driver:
     def __enter__(self) -> _Driver:
         self.t_start = time.perf_counter()
         if self.progress:
+            from tqdm.auto import tqdm  # here: tqdm pulls asyncio and importlib.metadata
+
             self.bar = tqdm(total=self.steps, desc=f"{self.kind} game", unit="step", leave=False)
         return self
 

@@ -27,7 +27,7 @@ Nothing here imports the environment: the map from engine powers to actions is p
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,6 +51,9 @@ LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.1
                   "theta": (-0.25, 0.25), "omega": (-0.25, 0.25)}
 IDLE = {"u1": 0.0, "u2": 0.0}
 """Engines off: the controls a policy falls back to outside its winning set."""
+LANDER_ORDER = ("u2", "omega", "theta", "vx", "px", "u1", "py", "vy")
+"""The variable order of `lander_problem`: the horizontal chain on top, the vertical pair below
+(the basins couple them only through the time left before touchdown, kept at the bottom)."""
 
 
 @dataclass(frozen=True)
@@ -97,10 +100,12 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
                    target: Mapping[str, tuple[float, float]] | None = None,
                    mgr: Manager | None = None,
                    region: Mapping[str, tuple[float, float]] | None = None,
-                   bits: Mapping[str, int] | None = None) -> Problem:
+                   bits: Mapping[str, int] | None = None,
+                   order: Sequence[str] | None = None) -> Problem:
     """The landing problem on a preset's grid (see the module), `period` frames per step
     (default: the preset's); `region` replaces some bounds of LANDING_REGION and `bits` some
-    of the preset's bits (states outside `region` are lost).
+    of the preset's bits (states outside `region` are lost); `order`: the variable order
+    (groups, top first; default: LANDER_ORDER).
 
     `to_action(u1, u2)` maps the paper's engine powers to environment actions (pass
     `envs.paper_to_action`). Controls: `u1` is a main engine power of LANDER_U1 (on a
@@ -131,11 +136,9 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
     ]
     tgt = dict(LANDING_TARGET if target is None else target)
     objective = Reach(target=tgt, safe={"py": (0.0, bounds["py"][1])})
-    # The horizontal chain on top, the vertical pair below: the basins couple them only through
-    # the time left before touchdown, and this order keeps that coupling at the bottom.
     return build_problem(
         states, controls, objective, components=components, period=period,
-        name="lunar_lander", mgr=mgr, order=["u2", "omega", "theta", "vx", "px", "u1", "py", "vy"],
+        name="lunar_lander", mgr=mgr, order=LANDER_ORDER if order is None else order,
         to_system=lambda powers: to_action(powers[:, 0], powers[:, 1]),
         action_of=lander_action(to_action), env_id="redax/LunarLander-v0",
         env_kwargs=dict(pre.env_kwargs), idle=dict(IDLE), cost=fuel, reached_info="touched")

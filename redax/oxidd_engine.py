@@ -210,7 +210,9 @@ class OxiddBDD:
         return self.names[self.m.level_to_var(level)]
 
     def reorder(self, order: Mapping[str, int]) -> None:
-        """Move the bits to the levels of `order` (bit name -> level)."""
+        """Move the bits to the levels of `order` (bit name -> level); garbage is collected
+        first, as moving a level rewrites every node in it, dead or alive."""
+        self.collect()
         self.m.set_var_order([self._var_id(b) for b in sorted(order, key=order.__getitem__)])
 
     # -------------------------------------------------------------- functions

@@ -165,6 +165,8 @@ def summary_of(task: GymTask, sol: Any, report: Any, from_winning: Any) -> dict[
         **({"invariant_states": sol.stay.winning.count(), "safety_steps": sol.stay.steps}
            if sol.stay is not None else {}),
         "seconds": {k: round(v, 3) for k, v in sol.seconds.items()},
+        "engine": sol.problem.mgr.backend,
+        "variable_order": sol.problem.mgr.order_record(),
         "closed_loop": closed_loop_summary(from_winning),
         "from_reset": from_reset_summary(report),
         **task.extra,

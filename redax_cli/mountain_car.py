@@ -61,5 +61,10 @@ def figures(folder, sol, report) -> None:
     plt.close("all")
 
 
+def parser() -> argparse.ArgumentParser:
+    """The program's flags (`--help`)."""
+    return task_parser(__doc__, "out/mountain_car", bits=9, period=1)
+
+
 def main(argv: list[str] | None = None) -> int:
-    return task_main(task_parser(__doc__, "out/mountain_car", bits=9, period=1), task, argv)
+    return task_main(parser(), task, argv)

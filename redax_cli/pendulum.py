@@ -67,7 +67,8 @@ def figures(folder, sol, report) -> None:
     plt.close("all")
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The program's flags (`--help`)."""
     p = task_parser(__doc__, "out/pendulum", bits=8, period=2)
     p.add_argument("--torques", type=whole(2, 64), default=5,
                    help="torque values, evenly spaced in [-2, 2] (default: 5)")
@@ -75,4 +76,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="upright box |theta| <= THETA (default: 0.3)")
     p.add_argument("--omega", type=real(0.0, 8.0, open_low=True), default=1.0,
                    help="upright box |omega| <= OMEGA (default: 1.0)")
-    return task_main(p, task, argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    return task_main(parser(), task, argv)

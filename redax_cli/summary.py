@@ -31,6 +31,8 @@ def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
         "dynamics_nodes": int(sum(c.nodes for c in comps.values())),
         "sound": bool(meta.get("sound", False)),
         "period": problem.period,
+        "engine": problem.mgr.backend,
+        "variable_order": problem.mgr.order_record(),
         "closed_loop": closed_loop_summary(run.report),
         "from_reset": from_reset_summary(run.from_reset),
         "trace": [{"step": r.step, "states": r.states, "nodes": r.nodes, "seconds": r.seconds,
