@@ -150,7 +150,16 @@ def _is_points(space: Space) -> bool:
 
 def cell_box(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
-    """The closed box covered by cells `lo..hi` (unwrapped past the end of periodic covers)."""
+    """The closed box covered by cells `lo..hi` (unwrapped past the end of periodic covers).
+    Many boxes over few cells gather their faces from a table of them (the same floats)."""
+    m = space.ncells(bits)
+    top = 2 * m if getattr(space, "periodic", False) else m  # samplers keep hi < lo + m
+    if hasattr(space, "faces") and len(lo) > 4 * top and np.min(lo, initial=0) >= 0:
+        faces = space.faces(np.arange(top + 1), m)
+        try:  # np.take raises on an index past the table: then face by face
+            return np.take(faces, lo), np.take(faces, np.asarray(hi) + 1)
+        except IndexError:
+            pass
     return space.cell_bounds(lo, bits)[0], space.cell_bounds(hi, bits)[1]
 
 
@@ -164,7 +173,8 @@ def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
     m = space.ncells(bits)
     scale = m / space.period
     ok = np.isfinite(lo) & np.isfinite(hi) & (lo <= hi)
-    lo, hi = np.where(ok, lo, space.lb), np.where(ok, hi, space.lb)
+    if not ok.all():
+        lo, hi = np.where(ok, lo, space.lb), np.where(ok, hi, space.lb)
     eps = pad / scale
     if space.periodic:
         a = np.mod(lo - eps - space.lb, space.period) * scale
@@ -175,10 +185,10 @@ def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
         full = last - first + 1 >= m
         return np.where(full, 0, first), np.where(full, m - 1, last), ok
     ok &= (lo >= space.lb) & (hi <= space.ub)
-    a = (np.maximum(lo - eps, space.lb) - space.lb) * scale
-    b = (np.minimum(hi + eps, space.ub) - space.lb) * scale
-    first = np.clip(np.floor(a).astype(np.int64), 0, m - 1)
-    last = np.clip(np.floor(b).astype(np.int64), 0, m - 1)
+    a = (np.maximum(lo - eps, space.lb) - space.lb) * scale  # >= 0: truncation is floor
+    b = (np.minimum(hi + eps, space.ub) - space.lb) * scale  # below 0 only where clipped to 0
+    first = np.minimum(a.astype(np.int64), m - 1)
+    last = np.clip(b.astype(np.int64), 0, m - 1)
     return first, last, ok
 
 
@@ -352,7 +362,7 @@ def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi:
 
 def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
            overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
-           chunk_size: int = 4096, seed: int = 0, progress: bool = False,
+           chunk_size: int | None = None, seed: int = 0, progress: bool = False,
            checkpoint: CheckpointLike | SamplingCheckpoint | None = None) -> Samples:
     """Draw the samples of `spec` and over-approximate their successors (no BDD work).
 
@@ -362,7 +372,10 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
     Chunks of about `chunk_size` simulated boxes (whole samples, each simulated once per
     combination of the hidden controls it covers) go to the executor, so a spec with hidden
     controls is not split into a few large, unbalanced tasks; chunk c draws its random numbers from
-    `SeedSequence([seed, c])`, so the result does not depend on the executor. `checkpoint` (a
+    `SeedSequence([seed, c])`, so the result does not depend on the executor. The default is
+    4096 boxes, or, for an over-approximator that draws no random numbers (`chunk_rows`: the
+    growth bound, box functions) sampled in this process, `chunk_rows(d, m)` boxes (by memory,
+    `redax.overapprox.chunk_rows_for`), whose results do not depend on the chunks. `checkpoint` (a
     path, `redax.checkpoint.Checkpoint` or `SamplingCheckpoint`) keeps finished chunks on disk:
     a rerun with the same file only samples the chunks it lacks, and gives the same samples.
     """
@@ -377,22 +390,28 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
         v = axes.index(a)
         lo[:, i], hi[:, i] = cell_box(a.space, a.bits, in_lo[:, v], in_hi[:, v])
     u, ncombo = _control_rows(spec, plan, axes, in_lo)
-    lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
+    if ncombo > 1:
+        lo, hi = np.repeat(lo, ncombo, axis=0), np.repeat(hi, ncombo, axis=0)
     cols = [i for _, i in plan.outs]
+    per_box = overapprox.points_per_box(d) if hasattr(overapprox, "points_per_box") else 1
+    points = len(lo) * per_box
+    large = hasattr(overapprox, "points_per_box") and points >= 200_000
+    if chunk_size is None:
+        here = executor == "serial" or (executor in ("auto", None) and not large)
+        chunk_size = overapprox.chunk_rows(d, u.shape[1]) \
+            if here and hasattr(overapprox, "chunk_rows") else 4096
     rows = max(1, chunk_size // ncombo) * ncombo
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
               int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
              for c, s in enumerate(range(0, len(lo), rows))]
-    per_box = overapprox.points_per_box(d) if hasattr(overapprox, "points_per_box") else 1
-    points = len(lo) * per_box
-    large = hasattr(overapprox, "points_per_box") and points >= 200_000
     results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
                                 checkpoint)
     k = len(cols)
     ylo = np.concatenate([r[0] for r in results]) if results else np.zeros((0, k))
     yhi = np.concatenate([r[1] for r in results]) if results else np.zeros((0, k))
-    ylo = ylo.reshape(n, ncombo, k).min(axis=1)  # cover every hidden-control combination
-    yhi = yhi.reshape(n, ncombo, k).max(axis=1)
+    if ncombo > 1:  # cover every hidden-control combination
+        ylo = ylo.reshape(n, ncombo, k).min(axis=1)
+        yhi = yhi.reshape(n, ncombo, k).max(axis=1)
     out_lo = np.empty((n, k), np.int64)
     out_hi = np.empty((n, k), np.int64)
     ok = np.ones(n, dtype=bool)
@@ -497,9 +516,12 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     spec = samples.spec
     declare_by_sharing(mgr, [spec])
     ins, outs = spec.axes("inputs"), spec.axes("outputs")
-    keep = samples.ok
-    parts = (samples.in_lo[keep], samples.in_hi[keep], samples.out_lo[keep],
-             samples.out_hi[keep])
+    arrays = (samples.in_lo, samples.in_hi, samples.out_lo, samples.out_hi)
+    if np.all(samples.ok):
+        parts = arrays
+    else:  # the rows of the samples with a successor box (take: 5x boolean indexing)
+        keep = np.flatnonzero(samples.ok)
+        parts = tuple(np.take(a, keep, axis=0) for a in arrays)
     if method == "auto":
         method = "table" if table_fits(ins, outs, parts[2], parts[3]) else "tree"
     if method == "table":
@@ -532,7 +554,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
 
 def abstract(mgr: Manager, spec: InterfaceSpec, system: System | None, sampler: Sampler,
              overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
-             chunk_size: int = 4096, seed: int = 0, check: bool = True,
+             chunk_size: int | None = None, seed: int = 0, check: bool = True,
              method: str = "auto", progress: bool = False,
              checkpoint: CheckpointLike | SamplingCheckpoint | None = None) -> Interface:
     """Sample `system` as `spec` says and merge the samples by shared refinement.

@@ -47,7 +47,9 @@ def check_states(value: Any, n: int, d: int, system: Any, what: str) -> np.ndarr
     arr = np.asarray(value, dtype=float)
     if arr.shape != (n, d):
         raise SpaceError(f"{what} returned shape {arr.shape}, not ({n}, {d}) (N boxes, d states)")
-    bad = np.isnan(arr)
+    if not np.isnan(np.add.reduce(arr, axis=None)):  # one pass: a NaN makes the sum NaN
+        return arr
+    bad = np.isnan(arr)  # NaN, or only inf - inf in the sum
     if bad.any():
         names = getattr(system, "state_names", None) or [f"x[{j}]" for j in range(d)]
         row, col = np.argwhere(bad)[0]
@@ -91,14 +93,35 @@ class SoundBox:
             check_states(x.hi, *lo.shape, system, f"the box function {self!r}")
         return x.lo, x.hi
 
+    def chunk_rows(self, d: int, m: int) -> int:
+        """Boxes per sampling task when sampling runs in this process (`chunk_rows_for`)."""
+        return chunk_rows_for(d, m)
+
     def __repr__(self) -> str:
         return f"SoundBox({getattr(self.fn, '__qualname__', self.fn)!r})"
 
 
 def _expm(m: np.ndarray, terms: int = 18) -> np.ndarray:
-    """exp of a batch of square matrices (..., d, d): scaling, Taylor series, squaring."""
-    norm = np.abs(m).sum(axis=-1).max(initial=0.0)
-    s = max(0, int(np.ceil(np.log2(norm))) + 1) if norm > 0 else 0
+    """exp of a batch of square matrices (..., d, d): scaling by 2^-s, Taylor series, s
+    squarings, with s from each matrix's own largest absolute row sum, so that a matrix's
+    exponential does not depend on the batch it comes in (matrices of one s go together)."""
+    m = np.asarray(m, dtype=float)
+    d = m.shape[-1]
+    flat = m.reshape(-1, d, d)
+    norm = np.abs(flat).sum(axis=-1).max(axis=-1, initial=0.0)
+    with np.errstate(divide="ignore"):
+        s = np.where(norm > 0, np.maximum(0, np.ceil(np.log2(norm)) + 1), 0).astype(np.int64)
+    if len(s) and np.all(s == s[0]):
+        return _expm_scaled(flat, int(s[0]), terms).reshape(m.shape)
+    out = np.empty_like(flat)
+    for k in np.unique(s).tolist():
+        rows = np.flatnonzero(s == k)
+        out[rows] = _expm_scaled(flat[rows], k, terms)
+    return out.reshape(m.shape)
+
+
+def _expm_scaled(m: np.ndarray, s: int, terms: int) -> np.ndarray:
+    """exp of a batch (N, d, d) through exp(m / 2^s)^(2^s), the first by its Taylor series."""
     a = m / (2.0 ** s)
     eye = np.broadcast_to(np.eye(m.shape[-1]), m.shape)
     out, term = eye.copy(), eye.copy()
@@ -110,30 +133,97 @@ def _expm(m: np.ndarray, terms: int = 18) -> np.ndarray:
     return out
 
 
+PEEL = 8
+"""`distinct_rows` tells up to this many distinct rows apart by comparison, without sorting."""
+
+
+def distinct_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`(first, inverse)` of the rows of `a` (N, ...), compared bit for bit: `a[first]` are
+    the distinct rows, in order of first appearance, and `a[first][inverse]` is `a`.
+
+    Few distinct rows (a control repeats over every state box) are peeled off one value at a
+    time, while each value holds at least 1 / `PEEL` of the rows; otherwise the rows are
+    grouped by a random linear hash of their bits, checked exactly (a sort of their bytes is
+    the fallback)."""
+    n = len(a)
+    bits = np.ascontiguousarray(a, dtype=float).reshape(n, -1).view(np.int64)
+    inverse = np.zeros(n, dtype=np.intp)
+    if n == 0:
+        return np.zeros(0, dtype=np.intp), inverse
+    left = np.ones(n, dtype=bool)
+    first: list[int] = []
+    nxt = 0
+    while len(first) < PEEL:
+        same = (bits == bits[nxt]).all(axis=1)
+        if PEEL * np.count_nonzero(same) < n:
+            break
+        inverse[same] = len(first)
+        first.append(nxt)
+        left &= ~same
+        nxt = int(np.argmax(left))
+        if not left[nxt]:
+            return np.array(first, dtype=np.intp), inverse
+    weights = np.random.default_rng(0).integers(1, 2**62, bits.shape[1], dtype=np.int64) | 1
+    with np.errstate(over="ignore"):
+        keys = (bits * weights).sum(axis=1)
+    _, found, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if not np.array_equal(bits[found][inverse], bits):  # a hash collision: sort the bytes
+        rows = bits.view(np.dtype((np.void, 8 * bits.shape[1]))).ravel()
+        _, found, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1)
+    order = np.argsort(found, kind="stable")  # numbered by first appearance
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return found[order], rank[inverse]
+
+
+CHUNK_BYTES = 1 << 25
+"""About how much working memory one in-process sampling task of a growth bound or a box
+function takes (`chunk_rows_for`)."""
+
+
+def chunk_rows_for(d: int, m: int, floats_per_state: int = 24) -> int:
+    """Boxes per sampling task for an in-process over-approximator of d states and m controls:
+    `CHUNK_BYTES` over about `floats_per_state` floats per state (the box, its centre and
+    radius, the Runge-Kutta stages and their temporaries) and the controls, a power of two in
+    4096 .. 2^20. Large enough that the per-task overhead vanishes, small enough that the
+    arrays stay in cache."""
+    per_row = 8 * (floats_per_state * max(d, 1) + max(m, 1))
+    rows = CHUNK_BYTES // per_row
+    return int(min(max(4096, 1 << max(0, int(rows).bit_length() - 1)), 1 << 20))
+
+
 def _expm_distinct(m: np.ndarray) -> np.ndarray:
     """`_expm` of a batch (N, d, d), computed once per distinct matrix (a growth matrix that
-    depends on the control only repeats over every state box). Matrices are grouped by a
-    random linear hash of their bits, checked exactly (the void-key sort is the fallback)."""
-    flat = np.ascontiguousarray(m, dtype=float).reshape(len(m), -1)
-    weights = np.random.default_rng(0).integers(1, 2**62, flat.shape[1], dtype=np.int64) | 1
-    with np.errstate(over="ignore"):
-        keys = (flat.view(np.int64) * weights).sum(axis=1)
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    if not np.array_equal(flat[first][inverse], flat):  # a hash collision: sort the bytes
-        rows = flat.view(np.dtype((np.void, flat.itemsize * flat.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-        inverse = inverse.reshape(-1)
-    return _expm(m[first])[inverse]
+    depends on the control only repeats over every state box)."""
+    first, inverse = distinct_rows(m)
+    return np.take(_expm(m[first]), inverse, axis=0)
 
 
 def _rk4(f: Callable, x: np.ndarray, u: np.ndarray, h: float, n: int) -> np.ndarray:
+    """`n` classic Runge-Kutta steps of size `h`, with the floats of `x + (h / 6) * (k1 +
+    2 k2 + 2 k3 + k4)` (sums formed left to right, in place: IEEE addition commutes). Each
+    call of `f` gets a fresh array, which its result may alias."""
+    half, sixth = 0.5 * h, h / 6.0
     for _ in range(n):
         k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        arg = np.multiply(half, k1)
+        arg += x
+        k2 = f(arg, u)
+        arg = np.multiply(half, k2)
+        arg += x
+        k3 = f(arg, u)
+        arg = np.multiply(h, k3)
+        arg += x
+        k4 = f(arg, u)
+        acc = np.multiply(2, k2)
+        acc += k1
+        acc += np.multiply(2, k3)
+        acc += k4
+        acc *= sixth
+        acc += x
+        x = acc
     return x
 
 
@@ -196,11 +286,13 @@ class GrowthBound:
         lo, hi = _measured(lo, hi, self.measurement)
         c, r = 0.5 * (lo + hi), 0.5 * (hi - lo)
         n, d = lo.shape
-        if self.radius is None:
-            growth = self._growth(u, n, d)
-            step = _expm_distinct(growth * self.tau)
-            w = self._wind(u, n, d)
-            gain = _disturbance_gain(growth, w, self.tau) if np.any(w) else 0.0
+        if self.radius is None:  # L(u) and w(u) depend on the control alone: once per value
+            first, inverse = distinct_rows(u)
+            growth = self._growth(u[first], len(first), d)
+            step = np.take(_expm_distinct(growth * self.tau), inverse, axis=0)
+            w = self._wind(u[first], len(first), d)
+            gain = np.take(_disturbance_gain(growth, w, self.tau), inverse, axis=0) \
+                if np.any(w) else 0.0
 
         def f(x: np.ndarray, v: np.ndarray) -> np.ndarray:
             return check_states(self.f(x, v), n, d, system, "the dynamics f(x, u)")
@@ -208,10 +300,15 @@ class GrowthBound:
         for _ in range(period):
             c = _rk4(f, c, u, self.tau / self.substeps, self.substeps)
             if self.radius is None:
-                r = np.einsum("nij,nj->ni", step, r) + gain
+                r = np.einsum("nij,nj->ni", step, r)
+                r += gain
             else:
                 r = check_states(self.radius(r, u), n, d, system, "the radius function")
         return np.nextafter(c - r, -np.inf), np.nextafter(c + r, np.inf)
+
+    def chunk_rows(self, d: int, m: int) -> int:
+        """Boxes per sampling task when sampling runs in this process (`chunk_rows_for`)."""
+        return chunk_rows_for(d, m)
 
     def __repr__(self) -> str:
         return (f"GrowthBound(tau={self.tau}, substeps={self.substeps}, "

@@ -27,7 +27,7 @@ from redax.problem import Problem
 
 def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: Any, *,
                      executor: Any = "auto", seed: int = 0, check: bool = True,
-                     progress: bool = False, chunk_size: int = 4096,
+                     progress: bool = False, chunk_size: int | None = None,
                      checkpoint: CheckpointLike | None = None) -> dict[str, Interface]:
     """Sample `system` into one interface per component spec of `problem`; `checkpoint` (a
     path or `redax.checkpoint.Checkpoint`) keeps the finished sampling tasks of all of them in

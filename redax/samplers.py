@@ -52,10 +52,16 @@ def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Cartesian product of per-axis lists of ranges, each an (k_v, 2) array."""
     if not per_axis:
         return np.zeros((1, 0), np.int64), np.zeros((1, 0), np.int64)
-    grids = np.meshgrid(*[np.arange(len(r)) for r in per_axis], indexing="ij")
-    lo = np.stack([r[g.ravel(), 0] for r, g in zip(per_axis, grids, strict=True)], axis=1)
-    hi = np.stack([r[g.ravel(), 1] for r, g in zip(per_axis, grids, strict=True)], axis=1)
-    return lo.astype(np.int64), hi.astype(np.int64)
+    shape = [len(r) for r in per_axis]
+    k = len(per_axis)
+    lo = np.empty((*shape, k), dtype=np.int64)  # the last axis varies fastest (C order)
+    hi = np.empty((*shape, k), dtype=np.int64)
+    for v, r in enumerate(per_axis):  # broadcast each axis's ranges along its own dimension
+        along = [1] * k
+        along[v] = shape[v]
+        lo[..., v] = np.asarray(r[:, 0]).reshape(along)
+        hi[..., v] = np.asarray(r[:, 1]).reshape(along)
+    return lo.reshape(-1, k), hi.reshape(-1, k)
 
 
 MAX_SAMPLES = 1 << 31

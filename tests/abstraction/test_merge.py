@@ -7,7 +7,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax import DynamicCover, EmbeddedGrid, Interface, Manager, NotRefinableError, refine_all
+from redax import (
+    DynamicCover,
+    EmbeddedGrid,
+    FixedCover,
+    Interface,
+    Manager,
+    NotRefinableError,
+    refine_all,
+)
 from redax.abstraction import InterfaceSpec, Samples, build
 from redax.merge import product_bdds
 
@@ -103,3 +111,71 @@ def test_blocked_samples_contribute_nothing():
                 np.array([[3], [3]]), np.array([True, False]))
     f = build(Manager(), s)
     assert f.count_nb() == 4
+
+
+SPACES = {"dyn": lambda k: (DynamicCover(0.0, 1.0), k), "ring": lambda k: (TH, k),
+          "fixed": lambda k: (FixedCover(0.0, 1.0, 3 + 2 * k), None),
+          "loop": lambda k: (FixedCover(0.0, 1.0, 2 * k + 2, periodic=True), None)}
+
+
+@st.composite
+def relations(draw):
+    """A random table of range leaves over 1-3 inputs (one of them the output's own state, so
+    that its bits interleave with the output's), random ranges, a random group order."""
+    kinds = draw(st.lists(st.sampled_from(sorted(SPACES)), min_size=1, max_size=3))
+    axes = {}
+    for k, kind in enumerate(kinds):
+        space, bits = SPACES[kind](draw(st.integers(1, 3)))
+        axes[f"x{k}"] = (space, bits if bits is not None else space.num_bits)
+    if draw(st.booleans()):
+        axes["u"] = (EmbeddedGrid(draw(st.integers(2, 3)), 0.0, 1.0), None)
+    out = draw(st.sampled_from(sorted(SPACES)))
+    space, bits = SPACES[out](draw(st.integers(1, 4)))
+    output = (space, bits if bits is not None else space.num_bits)
+    order = draw(st.permutations(list(axes)))
+    seed = draw(st.integers(0, 2**31))
+    return axes, output, order, seed
+
+
+@settings(max_examples=60, deadline=None)
+@given(relations())
+def test_the_relation_built_node_by_node_is_the_expanded_one(case):
+    from redax.abstraction import declare_by_sharing
+    from redax.merge import RangeBDDs, _expand, _range_leaves, range_relation
+    from redax.samplers import Axis
+
+    axes, output, order, seed = case
+    inputs = {n: (v[0] if v[1] is None else v) for n, v in axes.items()}
+    spec = InterfaceSpec(inputs=inputs, outputs={"x0_next": output})
+    mgr = Manager()
+    declare_by_sharing(mgr, [spec], order)
+    ins, (axis,) = spec.axes("inputs"), spec.axes("outputs")
+    rng = np.random.default_rng(seed)
+    ncells = int(np.prod([a.ncells for a in ins]))
+    m = axis.ncells
+    lo = rng.integers(0, m, ncells)
+    width = rng.integers(0, m if axis.periodic else 3, ncells)
+    hi = lo + width if axis.periodic else np.minimum(lo + width, m - 1)
+    if axis.periodic:  # a full turn is [0, m - 1]; shorter arcs may wrap
+        full = width >= m - 1
+        lo, hi = np.where(full, 0, lo), np.where(full, m - 1, hi)
+    live = rng.random(ncells) < 0.8
+    distinct, leaves = _range_leaves(lo, hi, live)
+    assert np.array_equal(leaves > 0, live)
+    assert np.array_equal(distinct[leaves[live] - 1], np.stack([lo, hi], 1)[live])
+    ranges = RangeBDDs(mgr, Axis(axis.name, axis.space, axis.bits))
+    nodes = [mgr.false] + [ranges(a, b) for a, b in distinct.tolist()]
+    below = max(mgr.level_of(b) for b in mgr.bits(axis.name, axis.bits))
+    want = _expand(mgr, ins, leaves, nodes, below)
+    assert range_relation(mgr, ins, axis, leaves, distinct) == want
+
+
+def test_hashed_and_sorted_distinct_keys_agree():
+    from redax.merge import hash_unique
+
+    rng = np.random.default_rng(1)
+    for n, card in ((1, 1), (50, 3), (70_000, 500), (70_000, 10**15)):
+        keys = rng.integers(0, card, n).astype(np.int64) * 7919
+        distinct, inverse = hash_unique(keys)
+        assert np.array_equal(distinct[inverse], keys)
+        assert np.array_equal(np.sort(distinct), np.unique(keys))
