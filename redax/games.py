@@ -42,8 +42,8 @@ from redax.checkpoint import (
 from redax.controller import MemorylessController
 from redax.errors import SignatureMismatchError, SynthesisError, UnknownVariableError
 from redax.interface import Interface
-from redax.predecessors import Predecessor
 from redax.order_probe import order_probe
+from redax.predecessors import Predecessor
 
 if TYPE_CHECKING:
     from tqdm import tqdm

@@ -57,9 +57,9 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                         f"{default_engine()})")
     p.add_argument("--order", type=group_order, default=None, metavar="GROUPS",
                    help="variable groups on top of the BDD order, e.g. x1,x2,x3,u1,u2 (a state "
-                        "with its next copy interleaved); the rest follow by sharing; "
-                        "x1,x2,x3,u1,u2 runs the game several times faster than the default "
-                        "here (default: by sharing, x3,u1,u2,x1,x2)")
+                        "with its next copy interleaved); the rest follow by sharing (default: "
+                        "the game chooses between x3,u1,u2,x1,x2 and x1,x2,x3,u1,u2 after its "
+                        "first steps, see redax.order_probe)")
     p.add_argument("--steps", type=whole(1), default=None,
                    help="cap on game iterations (default: run to the fixed point)")
     p.add_argument("--out", default="out/scots_vehicle", type=out_folder,

@@ -37,10 +37,17 @@ def test_python_example_runs_and_every_run_succeeds():
 
 
 def _script(name: str):
+    """The script as a module, loaded as `python scripts/NAME.py` would (its folder first on
+    the path, where the benchmarks find their shared problems)."""
+    folder = os.path.join(ROOT, "scripts")
     spec = importlib.util.spec_from_file_location(f"readme_{name}",
-                                                  os.path.join(ROOT, "scripts", f"{name}.py"))
+                                                  os.path.join(folder, f"{name}.py"))
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    sys.path.insert(0, folder)
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(folder)
     return module
 
 
