@@ -62,6 +62,8 @@ from redax.problem import Problem
 from redax.product import Product, declare_automaton, obstacle
 from redax.reachability import cell_box, forward_reach, least_cost_rule
 from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
+from redax.scots_dcdc import DcdcRun, run_dcdc
+from redax.scots_vehicle import VehicleRun, solve_vehicle, vehicle_problem
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.synthesis import (
     CoarseningPre,
@@ -117,4 +119,5 @@ __all__ = [
     "LookupTable", "export_c", "export_npz", "lookup_table",
     "InnerLoop", "cell_box", "forward_reach", "inner_loop", "least_cost_rule", "load_cascade",
     "save_cascade",
+    "DcdcRun", "VehicleRun", "run_dcdc", "solve_vehicle", "vehicle_problem",
 ]
