@@ -30,8 +30,7 @@ lines where compared.
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,6 +45,7 @@ from redax.overapprox import GrowthBound
 from redax.predecessors import ControlPre
 from redax.samplers import Exhaustive
 from redax.spaces import EmbeddedGrid, FixedCover
+from redax.timing import timed
 
 DCDC_XC, DCDC_XL, DCDC_RC, DCDC_RL, DCDC_R0, DCDC_VS = 70.0, 3.0, 0.005, 0.05, 1.0, 1.0
 DCDC_TAU = 0.5
@@ -143,14 +143,6 @@ class DcdcRun:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def _timed(seconds: dict[str, float], stage: str, fn: Callable[[], Any]) -> Any:
-    wall, cpu = time.perf_counter(), time.process_time()
-    out = fn()
-    seconds[stage] = time.perf_counter() - wall
-    seconds[stage + "_cpu"] = time.process_time() - cpu
-    return out
-
-
 def run_dcdc(mgr: Manager | None = None, *, eta: float = DCDC_ETA,
              order: Sequence[str] | None = None, sampler: Any = None,
              substeps: int = DCDC_SUBSTEPS, **sampling: Any) -> DcdcRun:
@@ -160,13 +152,13 @@ def run_dcdc(mgr: Manager | None = None, *, eta: float = DCDC_ETA,
     mgr = Manager() if mgr is None else mgr
     spec = dcdc_specs(mgr, order, eta=eta)[0]
     seconds: dict[str, float] = {}
-    samples = _timed(seconds, "sampling", lambda: sample(
+    samples = timed(seconds, "sampling", lambda: sample(
         spec, None, sampler or Exhaustive(), dcdc_growth_bound(substeps), **sampling))
-    f = _timed(seconds, "merge", lambda: build(mgr, samples))
+    f = timed(seconds, "merge", lambda: build(mgr, samples))
     seconds["abstraction"] = seconds["sampling"] + seconds["merge"]
     seconds["abstraction_cpu"] = seconds["sampling_cpu"] + seconds["merge_cpu"]
     states = [(x, x + "_next") for x in DCDC_STATES]
-    game = _timed(seconds, "synthesis", lambda: SafetyGame(
+    game = timed(seconds, "synthesis", lambda: SafetyGame(
         ControlPre(f, states, ["u"]), dcdc_safe(mgr, spec)).run(progress=False))
     return DcdcRun(f, game, game.winning.count(), game.steps, int(f.meta["transitions"]),
                    int(samples.meta["blocked_samples"]), seconds)

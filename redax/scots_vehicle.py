@@ -29,10 +29,8 @@ that count.
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -47,6 +45,7 @@ from redax.predecessors import DecompCPre
 from redax.problem import Problem
 from redax.samplers import Exhaustive
 from redax.system import Component, Control, Reach, State, build_problem, signature
+from redax.timing import timed
 
 TAU = 0.3
 """Sampling time (seconds of the ODE per controller step)."""
@@ -177,14 +176,6 @@ class VehicleRun:
         return self.game.steps
 
 
-def _timed(seconds: dict[str, float], stage: str, fn: Callable[[], Any]) -> Any:
-    wall, cpu = time.perf_counter(), time.process_time()
-    out = fn()
-    seconds[stage] = time.perf_counter() - wall
-    seconds[stage + "_cpu"] = time.process_time() - cpu
-    return out
-
-
 def solve_vehicle(mgr: Manager | None = None, order: Sequence[str] | None = None, *,
                   steps: int | None = None, progress: bool = False) -> VehicleRun:
     """Abstract every cell and input (`Exhaustive`, the growth bound) into F_x1, F_x2, F_x3,
@@ -194,13 +185,13 @@ def solve_vehicle(mgr: Manager | None = None, order: Sequence[str] | None = None
     problem = vehicle_problem(mgr, order)
     mgr = problem.mgr
     seconds: dict[str, float] = {}
-    comps = _timed(seconds, "abstraction", lambda: abstract_vehicle(problem, progress))
+    comps = timed(seconds, "abstraction", lambda: abstract_vehicle(problem, progress))
 
     def synthesis() -> tuple[GameResult, Interface]:
         target, safe = problem.target(), problem.safe()
         pre = DecompCPre(list(comps.values()), problem.state_pairs, list(problem.controls))
         return ReachAvoidGame(pre, target, safe).run(steps=steps, progress=progress), target
 
-    game, target = _timed(seconds, "synthesis", synthesis)
+    game, target = timed(seconds, "synthesis", synthesis)
     return VehicleRun(problem, comps, game, mgr.group_order(), mgr.backend, target.count(),
                       problem.avoid().count(), game.winning.count(), seconds)

@@ -23,7 +23,6 @@ controller keeps the safety inputs inside Z and the reach inputs outside it.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,6 +41,7 @@ from redax.pipeline import abstract_problem, predecessor, synthesize
 from redax.problem import NEXT, Problem, declare_by_sharing
 from redax.samplers import Exhaustive
 from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, Space
+from redax.timing import timed
 
 Box = Mapping[str, tuple[float, float]]
 
@@ -352,14 +352,6 @@ def _boxes(objective: Any) -> tuple[Box, Sequence[Box], Box | None]:
     raise SynthesisError(f"unknown objective {objective!r}: use Reach, Safety or ReachAndStay")
 
 
-def _timed(seconds: dict[str, float], stage: str, fn: Callable[[], Any]) -> Any:
-    wall, cpu = time.perf_counter(), time.process_time()
-    out = fn()
-    seconds[stage] = time.perf_counter() - wall
-    seconds[stage + "_cpu"] = time.process_time() - cpu
-    return out
-
-
 def synthesize_controller(states: Sequence[State], controls: Sequence[Control], dynamics: Any,
                           objective: Any, *, components: Sequence[Component] | None = None,
                           period: int = 1, sampler: Any = None, executor: Any = "auto",
@@ -378,20 +370,20 @@ def synthesize_controller(states: Sequence[State], controls: Sequence[Control], 
                          control_order=order, **problem)
     seconds: dict[str, float] = {}
     overapprox = dynamics.overapprox()
-    comps = _timed(seconds, "abstraction", lambda: abstract_problem(
+    comps = timed(seconds, "abstraction", lambda: abstract_problem(
         prob, system if system is not None else signature(states, controls),
         sampler or Exhaustive(), overapprox, executor=executor, seed=seed, progress=progress))
     stay = None
     if isinstance(objective, ReachAndStay):
-        game, stay, controller = _timed(seconds, "synthesis", lambda: reach_and_stay(
+        game, stay, controller = timed(seconds, "synthesis", lambda: reach_and_stay(
             prob, comps, objective.box, mode=mode, steps=steps, progress=progress))
     elif isinstance(objective, Safety):
-        game = _timed(seconds, "synthesis", lambda: SafetyGame(
+        game = timed(seconds, "synthesis", lambda: SafetyGame(
             predecessor(prob, comps, mode), _inside(prob, objective.safe)).run(
                 steps=steps, progress=progress))
         controller = game.controller
     else:
-        game = _timed(seconds, "synthesis", lambda: synthesize(
+        game = timed(seconds, "synthesis", lambda: synthesize(
             prob, comps, mode=mode, steps=steps, progress=progress))
         controller = game.controller
     sound = bool(overapprox.sound) and game.sound and (stay is None or stay.sound)
