@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 
-from redax.bdd import Manager, Node
+from redax.bdd import GroupLayout, Manager, Node
 
 MIN_NODES = 2_000
 """Pair nodes from which the layouts are compared (smaller BDDs do not tell them apart)."""
@@ -49,15 +49,13 @@ def layouts(mgr: Manager) -> tuple[list[str], list[str]] | None:
     return None if other == current else (current, other)
 
 
-def levels_of(mgr: Manager, groups: list[str]) -> dict[str, int]:
-    """Bit -> level for `groups` top first, each group's bits in their present relative order;
-    bits of no group go below them, in their present order."""
-    lay = mgr.layout
-    assert lay is not None
+def levels_of(mgr: Manager, layout: GroupLayout, groups: list[str]) -> dict[str, int]:
+    """Bit -> level for `groups` (of `layout`) top first, each group's bits in their present
+    relative order; bits of no group go below them, in their present order."""
     every = [b for n in mgr.variables for b in mgr.bits(n)]
     placed: list[str] = []
     for g in groups:
-        bits = [b for n in lay.groups[g] for b in mgr.bits(n)]
+        bits = [b for n in layout.groups[g] for b in mgr.bits(n)]
         placed += sorted(bits, key=mgr.level_of)
     seen = set(placed)
     placed += sorted((b for b in every if b not in seen), key=mgr.level_of)
@@ -68,8 +66,10 @@ class OrderProbe:
     """After each game step (`measured`), until the comparison is made: compares the nodes of
     the iterate and the pairs in the two layouts, and keeps the smaller."""
 
-    def __init__(self, mgr: Manager, candidates: tuple[list[str], list[str]]) -> None:
+    def __init__(self, mgr: Manager, layout: GroupLayout,
+                 candidates: tuple[list[str], list[str]]) -> None:
         self.mgr = mgr
+        self.layout = layout
         self.candidates = candidates
         self.steps = 0
         self.done = False
@@ -88,20 +88,18 @@ class OrderProbe:
         if keep == 0:
             self._move(0)
         self.done = True
-        lay = self.mgr.layout
-        assert lay is not None  # a probe exists only for a manager with a layout
-        lay.chosen = {"order": list(self.candidates[keep]),
+        self.layout.chosen = {"order": list(self.candidates[keep]),
                       "candidates": [list(c) for c in self.candidates],
                       "after_steps": self.steps, "nodes": sizes,
                       "reorder_cpu_seconds": round(time.process_time() - t, 6)}
 
     def _move(self, k: int) -> None:
-        self.mgr.reorder(levels_of(self.mgr, self.candidates[k]))
+        self.mgr.reorder(levels_of(self.mgr, self.layout, self.candidates[k]))
 
 
 def order_probe(mgr: Manager) -> OrderProbe | None:
     """A probe for a game on `mgr`, or None where the order stays (see `layouts`)."""
     candidates = layouts(mgr)
-    if candidates is None or mgr.node_count() > MAX_LIVE_NODES:
+    if candidates is None or mgr.layout is None or mgr.node_count() > MAX_LIVE_NODES:
         return None
-    return OrderProbe(mgr, candidates)
+    return OrderProbe(mgr, mgr.layout, candidates)

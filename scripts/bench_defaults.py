@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 from bench_orders import measure
-from bench_problems import PROBLEMS, parse_problems
+from bench_problems import PROBLEMS, problem_name
 
 ENGINES = ("oxidd", "cudd")
 HERE = Path(__file__).resolve().parent
@@ -118,15 +118,10 @@ def process_table(repeat: int) -> list[dict]:
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--problems", nargs="+", default=list(PROBLEMS))
+    p.add_argument("--problems", nargs="+", default=list(PROBLEMS), type=problem_name)
     p.add_argument("--repeat", type=int, default=3, help="runs per figure; medians reported")
     p.add_argument("--out", default=None, help="write every figure as JSON")
-    args = p.parse_args(argv)
-    try:
-        args.problems = parse_problems(args.problems)
-    except argparse.ArgumentTypeError as e:
-        p.error(str(e))
-    return args
+    return p.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:

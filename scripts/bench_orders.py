@@ -20,7 +20,7 @@ import resource
 import sys
 from dataclasses import asdict
 
-from bench_problems import PROBLEMS, Run, parse_problems
+from bench_problems import PROBLEMS, Run, problem_name
 
 from redax import Manager
 
@@ -88,7 +88,7 @@ def study(problem: str, engine: str, sample: int, cutoff: float, seed: int,
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--problems", nargs="+", default=list(PROBLEMS), type=str)
+    p.add_argument("--problems", nargs="+", default=list(PROBLEMS), type=problem_name)
     p.add_argument("--engine", default="oxidd", choices=["oxidd", "cudd"])
     p.add_argument("--sample", type=int, default=30, help="orders tried past 5 groups")
     p.add_argument("--cutoff", type=float, default=3.0,
@@ -97,12 +97,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--order", action="append", default=[],
                    help="one more order to try, comma separated (repeatable)")
     p.add_argument("--out", default=None, help="write every run as JSON")
-    args = p.parse_args(argv)
-    try:
-        args.problems = parse_problems(args.problems)
-    except argparse.ArgumentTypeError as e:
-        p.error(str(e))
-    return args
+    return p.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -161,9 +161,8 @@ PROBLEMS: dict[str, Callable[[Manager, Sequence[str] | None], Run]] = {
 """Every benchmark problem by name."""
 
 
-def parse_problems(names: Sequence[str]) -> list[str]:
-    """`names`, checked against PROBLEMS (argparse's error otherwise)."""
-    unknown = [n for n in names if n not in PROBLEMS]
-    if unknown:
-        raise argparse.ArgumentTypeError(f"unknown problems {unknown}; known: {list(PROBLEMS)}")
-    return list(names)
+def problem_name(name: str) -> str:
+    """An argparse type: `name` if it is one of PROBLEMS."""
+    if name not in PROBLEMS:
+        raise argparse.ArgumentTypeError(f"unknown problems {[name]}; known: {list(PROBLEMS)}")
+    return name

@@ -35,7 +35,7 @@ def test_the_two_layouts_are_shared_on_top_and_controls_at_the_bottom() -> None:
 def test_moving_groups_keeps_each_group_interleaved_and_every_bit_placed() -> None:
     mgr, _ = _vehicle()
     before = {b: mgr.level_of(b) for n in mgr.variables for b in mgr.bits(n)}
-    levels = levels_of(mgr, ["x1", "x2", "x3", "u1", "u2"])
+    levels = levels_of(mgr, mgr.layout, ["x1", "x2", "x3", "u1", "u2"])
     assert sorted(levels) == sorted(before) and sorted(levels.values()) == list(range(len(before)))
     mgr.reorder(levels)
     assert mgr.group_order() == ["x1", "x2", "x3", "u1", "u2"]
