@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from controllers.automaton_loop import AutomatonReport
-from redax.memory import AutomatonController
-from redax.plot import _extent, _pyplot, plot_set
+from redax.export.plot import _extent, _pyplot, plot_set
+from redax.synthesis.memory import AutomatonController
 
 Box2 = Sequence[Sequence[float]]
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from controllers.policy import ActionMap, Choice, ControllerPolicy, ObsMap
-from redax.memory import AutomatonController
+from redax.synthesis.memory import AutomatonController
 
 
 def _with_memory(obs_map: ObsMap, var: str) -> ObsMap:

@@ -6,7 +6,7 @@ the current reference `r`) picks its inputs at the observed slow state: among th
 the first that keeps the reference (`rn = r`), otherwise the first, in the order of
 `controller.inputs()` (least slow input first). For the next `period` frames the inner
 controller of the step `r -> rn` picks the least-cost allowed fast input of the observed fast
-state's cell, exactly the rule its envelopes were computed for (`redax.cascade`); then
+state's cell, exactly the rule its envelopes were computed for (`redax.pipeline.cascade`); then
 `r := rn`.
 
 The policy's memory is one row of floats per environment, SB3's `state`:

@@ -5,8 +5,8 @@
 The state is set and read by `set_state(env, x)` / `get_state(env)`; by default the attribute
 `env.unwrapped.state`, where Gymnasium's classic-control environments keep theirs. Steps go to
 `env.unwrapped`, so no time limit or termination ends a sample. Rows are batched through one
-environment copy per process (a `redax.parallel` executor pickles the simulator, and each worker
-makes its own copy), or through a vector environment of `vector` copies stepped together
+environment copy per process (a `redax.abstraction.parallel` executor pickles the simulator, and
+each worker makes its own copy), or through a vector environment of `vector` copies stepped together
 (`gymnasium.vector.AsyncVectorEnv`, reset where a copy terminates, with the attribute
 `state_attr` set and read in each copy).
 """
@@ -34,7 +34,7 @@ def _set(env: Any, x: np.ndarray) -> None:
 
 
 class GymSimulator:
-    """A batched simulator (`redax.abstraction.System`) of the environment `env_id`.
+    """A batched simulator (`redax.abstraction.build.System`) of the environment `env_id`.
 
     `state_names`, `state_bounds` (d, 2), `periodic`: the state the controller sees;
     `control_names`, `control_bounds` (m, 2): the controls; `to_action(u)`: a control row ->

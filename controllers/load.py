@@ -1,7 +1,7 @@
 """One call from a saved file to a policy: `load_policy(path)`.
 
-A cascade file (`redax.cascade_file`) becomes a `CascadePolicy` flying the model it names in its
-metadata (`extra["model"]`, see CASCADE_MODELS); a controller file becomes a
+A cascade file (`redax.pipeline.cascade_file`) becomes a `CascadePolicy` flying the model it names
+in its metadata (`extra["model"]`, see CASCADE_MODELS); a controller file becomes a
 `ControllerPolicy` with the action table, costs and idle controls its metadata holds
 (`controllers.closed_loop`), as `redax rollout` replays it.
 """
@@ -15,11 +15,12 @@ from typing import Any
 from controllers.cascade_policy import CascadePolicy
 from controllers.closed_loop import cheapest, table_maps
 from controllers.policy import ControllerPolicy
-from redax.cascade_file import KIND, load_cascade
 from redax.errors import PersistError
-from redax.lander_cascade import flight_action, free_flight, side_cost
-from redax.lander_model import powers_to_action
-from redax.persist import load_controller, read_document
+from redax.files.persist import read_document
+from redax.models.lander_cascade import flight_action, free_flight, side_cost
+from redax.models.lander_model import powers_to_action
+from redax.pipeline.cascade_file import KIND, load_cascade
+from redax.synthesis.controller_files import load_controller
 
 CascadeModel = Mapping[str, Any]
 CASCADE_MODELS: dict[str, CascadeModel] = {

@@ -1,4 +1,5 @@
-"""Figures of closed-loop runs: trajectories over the winning set (matplotlib, via redax.plot).
+"""Figures of closed-loop runs: trajectories over the winning set (matplotlib, via
+redax.export.plot).
 
 The winning set is drawn projected on two state variables (a cell of the plane is shaded when
 some winning cell projects onto it, `E others. W`), or as the slice through `fixed` values;
@@ -11,7 +12,7 @@ from typing import Any
 
 from controllers.validate import ValidationReport
 from redax import ControllerError, MemorylessController
-from redax.plot import plot_set, plot_trajectories
+from redax.export.plot import plot_set, plot_trajectories
 
 
 def plot_validation(report: ValidationReport, controller: MemorylessController,

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError, Space
-from redax.persist import load_controller, save_controller
+from redax.synthesis.controller_files import load_controller, save_controller
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
 ActionMap = Callable[[Mapping[str, Any]], Any] | None
@@ -435,7 +435,7 @@ class _Mapped:
 
 
 def _bundle_of(controller: MemorylessController) -> bytes:
-    """The saved bundle of a controller, as bytes (`redax.persist.save_controller`)."""
+    """The saved bundle of a controller, as bytes (as `save_controller` writes it)."""
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "controller.redax")
         save_controller(path, controller, **getattr(controller, "meta", {}))

@@ -41,7 +41,7 @@ import numpy as np
 from controllers.automaton_policy import AutomatonPolicy
 from controllers.policy import ActionMap, ControllerPolicy, ObsMap
 from redax import ControllerError, MemorylessController
-from redax.memory import AutomatonController
+from redax.synthesis.memory import AutomatonController
 
 
 class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):

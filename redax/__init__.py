@@ -1,12 +1,43 @@
 """redax: abstraction-based control synthesis with relational interfaces over BDDs."""
 
-from redax.abstraction import InterfaceSpec, abstract, declare_by_sharing
-from redax.automaton import Automaton, Guard, patrol, persistence, sequence
-from redax.bdd import Manager
-from redax.cascade import InnerLoop, inner_loop
-from redax.cascade_file import load_cascade, save_cascade
-from redax.checkpoint import Checkpoint, GameCheckpoint, load_game_checkpoint
-from redax.distbuild import build_in_workers
+from redax.abstraction import (
+    Empirical,
+    Exhaustive,
+    GrowthBound,
+    InterfaceSpec,
+    LocalPool,
+    RandomBoxes,
+    ShiftedGrids,
+    SoundBox,
+    abstract,
+    build_in_workers,
+    declare_by_sharing,
+    grid_cover,
+    open_executor,
+    scots_points,
+)
+from redax.core import (
+    DiscreteSet,
+    DynamicCover,
+    EmbeddedGrid,
+    FixedCover,
+    Interface,
+    Interval,
+    Manager,
+    Space,
+    coarsen,
+    compose,
+    ihide,
+    nonblock,
+    ohide,
+    parallel,
+    refine,
+    refine_all,
+    refines,
+    rename,
+    series,
+    shared_refinable,
+)
 from redax.errors import (
     BDDMemoryError,
     CompositionError,
@@ -25,75 +56,69 @@ from redax.errors import (
     SynthesisError,
     UnknownVariableError,
 )
-from redax.export_c import export_c
-from redax.grids import grid_cover, scots_points
-from redax.interface import Interface
-from redax.interval import Interval
-from redax.lookup_table import LookupTable, export_npz, lookup_table
-from redax.memory import AutomatonController
-from redax.objectives import ObjectiveResult, solve
-from redax.omega import BuchiGame, CoBuchiGame
-from redax.ops import (
-    coarsen,
-    compose,
-    ihide,
-    nonblock,
-    ohide,
-    parallel,
-    refine,
-    refine_all,
-    refines,
-    rename,
-    series,
-    shared_refinable,
-)
-from redax.overapprox import Empirical, GrowthBound, SoundBox
-from redax.parallel import LocalPool, open_executor
-from redax.persist import (
-    load_automaton_controller,
-    load_controller,
-    load_interface,
-    save_automaton_controller,
-    save_controller,
-    save_interface,
-)
-from redax.pipeline import NodeBudget, abstract_problem, node_schedule, predecessor, synthesize
-from redax.problem import Problem
-from redax.product import Product, declare_automaton, obstacle
-from redax.reachability import cell_box, forward_reach, least_cost_rule
-from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
-from redax.scots_dcdc import DcdcRun, run_dcdc
-from redax.scots_vehicle import VehicleRun, solve_vehicle, vehicle_problem
-from redax.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
-from redax.synthesis import (
-    CoarseningPre,
-    ControlPre,
-    DecompCPre,
-    GameResult,
-    IterationRecord,
-    MemorylessController,
-    ReachAvoidGame,
-    ReachGame,
-    SafetyGame,
-    downsample_with_progress,
-    greedy_quantization,
-)
-from redax.system import (
+from redax.export import LookupTable, export_c, export_npz, lookup_table
+from redax.files import Checkpoint, load_interface, save_interface
+from redax.models import DcdcRun, VehicleRun, run_dcdc, solve_vehicle, vehicle_problem
+from redax.pipeline import (
     ODE,
     BlackBox,
     Component,
     Control,
     Enclosure,
+    InnerLoop,
+    NodeBudget,
+    Problem,
     Reach,
     ReachAndStay,
     Safety,
     Solution,
     State,
+    abstract_problem,
     build_problem,
+    inner_loop,
+    load_cascade,
+    node_schedule,
+    predecessor,
+    save_cascade,
+    synthesize,
     synthesize_controller,
 )
-
-__version__ = "0.1.0"
+from redax.synthesis import (
+    Automaton,
+    AutomatonController,
+    BuchiGame,
+    CoarseningPre,
+    CoBuchiGame,
+    ControlPre,
+    DecompCPre,
+    GameCheckpoint,
+    GameResult,
+    Guard,
+    IterationRecord,
+    MemorylessController,
+    ObjectiveResult,
+    Product,
+    ReachAvoidGame,
+    ReachGame,
+    SafetyGame,
+    cell_box,
+    declare_automaton,
+    downsample_with_progress,
+    forward_reach,
+    greedy_quantization,
+    least_cost_rule,
+    load_automaton_controller,
+    load_controller,
+    load_game_checkpoint,
+    obstacle,
+    patrol,
+    persistence,
+    save_automaton_controller,
+    save_controller,
+    sequence,
+    solve,
+)
+from redax.version import __version__ as __version__
 
 __all__ = [
     "Automaton", "AutomatonController", "BuchiGame", "CoBuchiGame", "Guard", "ObjectiveResult",

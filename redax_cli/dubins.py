@@ -16,10 +16,10 @@ import numpy as np
 
 from controllers import plot_validation
 from envs import DubinsSimulator
-from redax.examples import dubins_problem, dubins_sound
-from redax.overapprox import Empirical
-from redax.plot import plot_slices, plot_trace
-from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
+from redax.abstraction.overapprox import Empirical
+from redax.abstraction.samplers import Exhaustive, RandomBoxes, ShiftedGrids
+from redax.export.plot import plot_slices, plot_trace
+from redax.models.dubins import dubins_problem, dubins_sound
 from redax_cli.exits import exit_code
 from redax_cli.flags import real, whole
 from redax_cli.options import add_common_flags

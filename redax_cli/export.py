@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import argparse
 
-from redax.cascade_file import KIND as CASCADE
-from redax.cascade_file import load_cascade
-from redax.dense import MAX_CELLS
-from redax.export_c import export_c
-from redax.lookup_table import export_npz
-from redax.persist import load_controller, read_document
+from redax.core.dense import MAX_CELLS
+from redax.export.export_c import export_c
+from redax.export.lookup_table import export_npz
+from redax.files.persist import read_document
+from redax.pipeline.cascade_file import KIND as CASCADE
+from redax.pipeline.cascade_file import load_cascade
+from redax.synthesis.controller_files import load_controller
 from redax_cli.flags import whole
 
 

@@ -1,6 +1,6 @@
 """What the classic-control programs (pendulum.py, mountain_car.py) share: a `GymTask` declares
-the grid, the dynamics and the objective with `redax.system`; `run_task` synthesizes, saves the
-controller, and flies it on the unmodified Gymnasium environment from `reset(seed=i)`."""
+the grid, the dynamics and the objective with `redax.pipeline.system`; `run_task` synthesizes,
+saves the controller, and flies it on the unmodified Gymnasium environment from `reset(seed=i)`."""
 
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ import numpy as np
 from controllers import ControllerPolicy, HoldAction, validate, validate_from_reset
 from controllers.gym_simulator import GymSimulator
 from controllers.gym_tasks import ScalarAction, SetStateOnReset
-from redax.overapprox import Empirical
-from redax.parallel import KINDS
-from redax.persist import save_controller
-from redax.system import BlackBox, Enclosure, synthesize_controller
+from redax.abstraction.overapprox import Empirical
+from redax.abstraction.parallel import KINDS
+from redax.pipeline.system import BlackBox, Enclosure, synthesize_controller
+from redax.synthesis.controller_files import save_controller
 from redax_cli.flags import real, whole
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import closed_loop_summary, from_reset_summary
@@ -27,7 +27,7 @@ from redax_cli.summary import closed_loop_summary, from_reset_summary
 
 @dataclass
 class GymTask:
-    """One Gymnasium task: its declarations (`redax.system`), the model's interval function
+    """One Gymnasium task: its declarations (`redax.pipeline.system`), the model's interval function
     (`box`), how observations give states (`obs_to_state`), how controls give actions
     (`action`), the controls outside the winning set (`idle`), its success rule, a figure."""
 

@@ -12,7 +12,7 @@ a period of frames into six interfaces with heterogeneous bits (F_px, F_py, F_vx
 F_theta, F_omega) -- by default every input cell through the SOUND interval enclosure of the
 identified free-flight model, or, with --overapprox empirical, by sampling the real pymunk
 simulator (bounding boxes of simulated points, inflated: EMPIRICAL) -- run the reach game for a
-touchdown on the pad (redax.lander), save the controller, and fly the policy in closed loop,
+touchdown on the pad (redax.models.lander), save the controller, and fly the policy in closed loop,
 holding each action for the period. Writes summary.json, controller.redax, winning_set.png,
 trajectories.png, landings.png, trace.png.
 """
@@ -23,16 +23,16 @@ import argparse
 
 from controllers import plot_landings, plot_validation
 from envs import LanderSimulator, paper_to_action
-from redax.lander import (
+from redax.abstraction.samplers import Exhaustive, ShiftedGrids
+from redax.export.plot import plot_slices, plot_trace
+from redax.models.lander import (
     LANDER_PRESETS,
     lander_empirical,
     lander_model,
     lander_problem,
     lander_sound,
 )
-from redax.pipeline import node_schedule
-from redax.plot import plot_slices, plot_trace
-from redax.samplers import Exhaustive, ShiftedGrids
+from redax.pipeline.stages import node_schedule
 from redax_cli.exits import exit_code
 from redax_cli.flags import real, whole
 from redax_cli.lander_cascade import print_cascade, run_cascade

@@ -1,7 +1,7 @@
 """`redax lander` (the default design): synthesize the lander's cascade, save it, fly it.
 
-The inner attitude loop and the outer descent loop (`redax.lander_cascade`) are synthesized in
-one manager and saved as one `controller.redax`; the file is loaded back with
+The inner attitude loop and the outer descent loop (`redax.models.lander_cascade`) are synthesized
+in one manager and saved as one `controller.redax`; the file is loaded back with
 `controllers.load_policy` and flown frame by frame in `redax/LunarLander-v0`, from the
 environment's own resets and from random winning states. Writes `summary.json`,
 `controller.redax`, `landings.png` (flights from resets over the ground and the pad),
@@ -22,23 +22,23 @@ from controllers.closed_loop import make_env
 from controllers.gym_tasks import StatesInTurn
 from controllers.load import load_policy
 from controllers.validate import ValidationReport
-from redax.bdd import Manager
-from redax.cascade_file import save_cascade
-from redax.lander_cascade import (
+from redax.core.bdd import Manager
+from redax.export.plot import plot_trace
+from redax.models.lander_cascade import (
     CONTACT_HEIGHT,
     DESCENT_BITS,
     LanderCascade,
     synthesize_lander_cascade,
 )
-from redax.plot import plot_trace
+from redax.pipeline.cascade_file import save_cascade
 from redax_cli.exits import EXIT_INTERRUPTED, stop
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import closed_loop_summary, from_reset_summary
 
 ENV_ID = "redax/LunarLander-v0"
-GUARANTEE = ("sound with respect to the identified free-flight model (redax.lander_model) and "
-             "the inner loop's abstraction, under the assumptions listed: from every winning "
-             "start the cascade touches down inside the landing box")
+GUARANTEE = ("sound with respect to the identified free-flight model "
+             "(redax.models.lander_model) and the inner loop's abstraction, under the assumptions "
+             "listed: from every winning start the cascade touches down inside the landing box")
 ASSUMPTIONS = [
     "in flight the environment follows the identified model (pymunk agrees to ~1e-14 per "
     "frame, cross-checked on 10^6 random frames in the tests)",

@@ -15,14 +15,14 @@ import argparse
 import numpy as np
 
 from controllers.gym_tasks import terminated_success
-from redax.classic import (
+from redax.models.classic import (
     CAR_GOAL_POSITION,
     CAR_MAX_POSITION,
     CAR_MAX_SPEED,
     CAR_MIN_POSITION,
     mountain_car_box,
 )
-from redax.system import Control, Reach, State
+from redax.pipeline.system import Control, Reach, State
 from redax_cli.gym_task import GymTask, task_main, task_parser
 
 
@@ -42,7 +42,7 @@ def task(args: argparse.Namespace) -> GymTask:
 
 def figures(folder, sol, report) -> None:
     """The winning set over (position, velocity), and 20 runs from reset over it."""
-    from redax.plot import _pyplot, plot_set
+    from redax.export.plot import _pyplot, plot_set
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 5))

@@ -21,14 +21,14 @@ import numpy as np
 import envs
 from controllers import AutomatonPolicy, plot_automaton_runs, run_automaton
 from redax import Manager
-from redax.automaton import Automaton
-from redax.examples import dubins_problem, dubins_sound
-from redax.objectives import ObjectiveResult, solve
-from redax.persist import save_automaton_controller
-from redax.pipeline import abstract_problem, predecessor
-from redax.plot import plot_trace
-from redax.product import declare_automaton, obstacle
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.export.plot import plot_trace
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, predecessor
+from redax.synthesis.automaton import Automaton
+from redax.synthesis.controller_files import save_automaton_controller
+from redax.synthesis.objectives import ObjectiveResult, solve
+from redax.synthesis.product import declare_automaton, obstacle
 from redax_cli.outdir import OutputFolder
 from redax_cli.run import Stopwatch
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from redax.checkpoint import checkpoint_config
+from redax.abstraction.parallel import KINDS
 from redax.errors import PersistError
-from redax.parallel import KINDS
+from redax.files.checkpoint import checkpoint_config
 from redax_cli.exits import EXIT_MEMORY
 from redax_cli.flags import not_a_folder, out_folder, real, whole
 from redax_cli.jsondata import plain

@@ -22,7 +22,7 @@ import time
 from typing import Any
 
 from redax.errors import RunFolderError
-from redax.persist import process_alive, remove_stale_temporaries
+from redax.files.persist import process_alive, remove_stale_temporaries
 
 SUMMARY = "summary.json"
 RESULTS = (SUMMARY, "controller.redax", "checkpoint.redax", "checkpoint.redax.samples.npz",

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from redax.automaton import patrol
+from redax.synthesis.automaton import patrol
 from redax_cli.objectives import (
     add_flags,
     figures,

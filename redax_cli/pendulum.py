@@ -17,8 +17,8 @@ import math
 import numpy as np
 
 from controllers.gym_tasks import stays_inside
-from redax.classic import pendulum_box
-from redax.system import Control, ReachAndStay, State
+from redax.models.classic import pendulum_box
+from redax.pipeline.system import Control, ReachAndStay, State
 from redax_cli.flags import real, whole
 from redax_cli.gym_task import GymTask, task_main, task_parser
 
@@ -49,7 +49,7 @@ def task(args: argparse.Namespace) -> GymTask:
 
 def figures(folder, sol, report) -> None:
     """The winning set and the invariant set, and 20 runs from reset over them."""
-    from redax.plot import _pyplot, plot_set
+    from redax.export.plot import _pyplot, plot_set
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 5))

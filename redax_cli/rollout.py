@@ -22,9 +22,10 @@ from controllers import ControllerPolicy, validate, validate_from_reset
 from controllers.closed_loop import make_env, policy_for, reached_by, table_maps
 from controllers.gym_tasks import StatesInTurn
 from controllers.load import load_policy
-from redax.cascade_file import KIND as CASCADE
 from redax.errors import PersistError
-from redax.persist import load_controller, read_document
+from redax.files.persist import read_document
+from redax.pipeline.cascade_file import KIND as CASCADE
+from redax.synthesis.controller_files import load_controller
 from redax_cli.flags import new_file, whole
 from redax_cli.summary import closed_loop_summary, from_reset_summary
 

@@ -20,15 +20,16 @@ from typing import Any
 
 from controllers import ControllerPolicy, ValidationReport, validate, validate_from_reset
 from controllers.closed_loop import action_table, make_env, policy_for, reached_by
-from redax.bdd import is_memory_error
-from redax.checkpoint import Checkpoint
-from redax.games import GameResult
-from redax.interface import Interface
-from redax.overapprox import SoundBox
-from redax.parallel import open_executor
-from redax.persist import remove_stale_temporaries, save_controller
-from redax.pipeline import abstract_problem, synthesize
-from redax.problem import Problem
+from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.parallel import open_executor
+from redax.core.bdd import is_memory_error
+from redax.core.interface import Interface
+from redax.files.checkpoint import Checkpoint
+from redax.files.persist import remove_stale_temporaries
+from redax.pipeline.problem import Problem
+from redax.pipeline.stages import abstract_problem, synthesize
+from redax.synthesis.controller_files import save_controller
+from redax.synthesis.games import GameResult
 from redax_cli.exits import EXIT_INTERRUPTED, EXIT_MEMORY, memory_message, stop
 from redax_cli.options import CHECKPOINT_SHARE, check_resume, run_config
 from redax_cli.outdir import OutputFolder

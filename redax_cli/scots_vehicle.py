@@ -1,7 +1,7 @@
 """SCOTS v0.2's vehicle benchmark in redax, side by side with SCOTS's published figures.
 
-The kinematic car of SCOTS's examples/vehicle (redax.scots_vehicle): 51 x 51 x 35 cells, 7 x 7
-inputs, tau = 0.3, SCOTS's growth bound, 15 obstacles, reach-avoid. Pipeline: every cell and
+The kinematic car of SCOTS's examples/vehicle (redax.models.scots_vehicle): 51 x 51 x 35 cells, 7 x
+7 inputs, tau = 0.3, SCOTS's growth bound, 15 obstacles, reach-avoid. Pipeline: every cell and
 input into the decomposed interfaces F_x1, F_x2 (each reading x_i, x3, u1, u2) and F_x3
 (x3, u1, u2), then the reach-avoid game Z <- Z | (cpre(Z) & S) | T with the decomposed
 predecessor. SCOTS counts the winning cells outside the target (48,018); so does this program.
@@ -17,9 +17,8 @@ import argparse
 import sys
 from typing import Any
 
-from redax.bdd import ENGINES, Manager, default_engine
-from redax.persist import save_controller
-from redax.scots_vehicle import (
+from redax.core.bdd import ENGINES, Manager, default_engine
+from redax.models.scots_vehicle import (
     GROUPS,
     SCOTS_VEHICLE,
     VEHICLE_OBSTACLES,
@@ -27,6 +26,7 @@ from redax.scots_vehicle import (
     VehicleRun,
     solve_vehicle,
 )
+from redax.synthesis.controller_files import save_controller
 from redax_cli.flags import out_folder, whole
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import write_summary
@@ -59,7 +59,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
                    help="variable groups on top of the BDD order, e.g. x1,x2,x3,u1,u2 (a state "
                         "with its next copy interleaved); the rest follow by sharing (default: "
                         "the game chooses between x3,u1,u2,x1,x2 and x1,x2,x3,u1,u2 after its "
-                        "first steps, see redax.order_probe)")
+                        "first steps, see redax.core.order_probe)")
     p.add_argument("--steps", type=whole(1), default=None,
                    help="cap on game iterations (default: run to the fixed point)")
     p.add_argument("--out", default="out/scots_vehicle", type=out_folder,
@@ -125,8 +125,8 @@ def figure(path: str, run: VehicleRun) -> None:
     import numpy as np
     from matplotlib.patches import Patch, Rectangle
 
-    from redax.dense import grid_table
-    from redax.plot import _pyplot
+    from redax.core.dense import grid_table
+    from redax.export.plot import _pyplot
 
     plt = _pyplot()
     problem, win = run.problem, run.game.winning

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from redax.automaton import sequence
+from redax.synthesis.automaton import sequence
 from redax_cli.objectives import (
     add_flags,
     figures,

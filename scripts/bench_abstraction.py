@@ -24,10 +24,10 @@ import time
 import numpy as np
 
 from redax import DiscreteSet, DynamicCover, EmbeddedGrid, Manager
-from redax.abstraction import InterfaceSpec, build, declare_by_sharing, sample
-from redax.examples import DubinsModel, dubins_box, dubins_specs
-from redax.overapprox import Empirical, SoundBox
-from redax.samplers import Exhaustive, RandomBoxes, ShiftedGrids
+from redax.abstraction.build import InterfaceSpec, build, declare_by_sharing, sample
+from redax.abstraction.overapprox import Empirical, SoundBox
+from redax.abstraction.samplers import Exhaustive, RandomBoxes, ShiftedGrids
+from redax.models.dubins import DubinsModel, dubins_box, dubins_specs
 
 U1 = np.array([0.0, 0.66, 0.83, 1.0])
 

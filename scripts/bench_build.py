@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 from redax import DiscreteSet, FixedCover, GrowthBound, InterfaceSpec, Manager
-from redax.abstraction import build, declare_by_sharing, sample
-from redax.samplers import Exhaustive
+from redax.abstraction.build import build, declare_by_sharing, sample
+from redax.abstraction.samplers import Exhaustive
 
 BINS, BITS, TAU = 566, 10, 0.1
 ANGLES, DAMPING = (0.3, -0.5), (-0.2, -0.4)

@@ -15,7 +15,8 @@ import os
 import time
 from pathlib import Path
 
-from redax.persist import load_controller, read_bundle, write_bundle
+from redax.files.persist import read_bundle, write_bundle
+from redax.synthesis.controller_files import load_controller
 
 
 def timed_load(path: Path, repeat: int) -> tuple[float, float, object]:

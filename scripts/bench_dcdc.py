@@ -1,6 +1,6 @@
 """Benchmark: SCOTS v0.2's DC-DC boost converter (`examples/dcdc`), abstraction and safety game.
 
-The model is `redax.scots_dcdc`: two states on SCOTS's grid (eta = 2 / 4000 over
+The model is `redax.models.scots_dcdc`: two states on SCOTS's grid (eta = 2 / 4000 over
 [1.15, 1.55] x [5.45, 5.85], 800 x 799 cells), two switch modes, 1,278,400 (cell, mode) samples
 over-approximated by the growth bound, one interface `(i_l, v_c, u) -> (i_l_next, v_c_next)`,
 and the safety game of staying in the cells inside the box. Reported per engine: the medians of
@@ -18,8 +18,8 @@ import json
 import statistics
 import sys
 
-from redax.bdd import Manager
-from redax.scots_dcdc import DCDC_ETA, run_dcdc
+from redax.core.bdd import Manager
+from redax.models.scots_dcdc import DCDC_ETA, run_dcdc
 
 STAGES = ("sampling", "merge", "abstraction", "synthesis")
 

@@ -20,10 +20,10 @@ import time
 
 from envs import DubinsSimulator
 from redax import Manager
-from redax.bdd import ENGINES
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive, RandomBoxes
+from redax.abstraction.samplers import Exhaustive, RandomBoxes
+from redax.core.bdd import ENGINES
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
 
 TARGET = ((1.0, 1.5), (1.0, 1.5))
 

@@ -20,11 +20,11 @@ import time
 
 from envs import DubinsSimulator
 from redax import compose
-from redax.examples import dubins_problem, dubins_sound
-from redax.games import ReachGame
-from redax.pipeline import abstract_problem, synthesize
-from redax.predecessors import ControlPre, DecompCPre
-from redax.samplers import Exhaustive, RandomBoxes
+from redax.abstraction.samplers import Exhaustive, RandomBoxes
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
+from redax.synthesis.games import ReachGame
+from redax.synthesis.predecessors import ControlPre, DecompCPre
 
 VARIANTS = [
     ("F (monolithic)", [("F_x", "F_y", "F_theta")]),

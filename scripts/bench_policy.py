@@ -18,9 +18,9 @@ from pathlib import Path
 
 import envs
 from controllers import ControllerPolicy, sample_winning
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
 
 
 def per_second(fn, items) -> float:

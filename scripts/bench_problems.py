@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from redax import Manager
-from redax.system import ODE, Control, Enclosure, Reach, State, synthesize_controller
+from redax.pipeline.system import ODE, Control, Enclosure, Reach, State, synthesize_controller
 
 
 @dataclass
@@ -57,10 +57,10 @@ def dubins(sampler: str) -> Callable[[Manager, Sequence[str] | None], Run]:
     15,000 random boxes of width 4% (`random`) or every cell (`exhaustive`)."""
     def run(mgr: Manager, order: Sequence[str] | None) -> Run:
         from envs import DubinsSimulator
-        from redax.examples import dubins_declarations, dubins_sound
-        from redax.pipeline import abstract_problem, synthesize
-        from redax.samplers import Exhaustive, RandomBoxes
-        from redax.system import build_problem
+        from redax.abstraction.samplers import Exhaustive, RandomBoxes
+        from redax.models.dubins import dubins_declarations, dubins_sound
+        from redax.pipeline.stages import abstract_problem, synthesize
+        from redax.pipeline.system import build_problem
 
         states, controls, components = dubins_declarations(7)
         problem = build_problem(states, controls, Reach({"px": (1.0, 1.5), "py": (1.0, 1.5)}),
@@ -109,8 +109,8 @@ def double_integrator(mgr: Manager, order: Sequence[str] | None) -> Run:
 def lander_tiny(mgr: Manager, order: Sequence[str] | None) -> Run:
     """The lander's `tiny` preset (2^32 cells), sound boxes of the paper's model."""
     from envs import paper_to_action
-    from redax.lander import lander_model, lander_problem, lander_sound
-    from redax.pipeline import abstract_problem, synthesize
+    from redax.models.lander import lander_model, lander_problem, lander_sound
+    from redax.pipeline.stages import abstract_problem, synthesize
 
     problem = lander_problem(paper_to_action, "tiny", mgr=mgr, order=order)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -124,8 +124,8 @@ def lander_tiny(mgr: Manager, order: Sequence[str] | None) -> Run:
 
 
 def scots_vehicle(mgr: Manager, order: Sequence[str] | None) -> Run:
-    """SCOTS's vehicle example (`redax.scots_vehicle`): 51 x 51 x 35 cells, reach-avoid."""
-    from redax.scots_vehicle import solve_vehicle
+    """SCOTS's vehicle example (`redax.models.scots_vehicle`): 51 x 51 x 35 cells, reach-avoid."""
+    from redax.models.scots_vehicle import solve_vehicle
 
     r = solve_vehicle(mgr, order)
     s = r.seconds
@@ -134,8 +134,8 @@ def scots_vehicle(mgr: Manager, order: Sequence[str] | None) -> Run:
 
 
 def scots_dcdc(mgr: Manager, order: Sequence[str] | None) -> Run:
-    """SCOTS's boost converter (`redax.scots_dcdc`): 800 x 799 cells, 2 modes, safety."""
-    from redax.scots_dcdc import run_dcdc
+    """SCOTS's boost converter (`redax.models.scots_dcdc`): 800 x 799 cells, 2 modes, safety."""
+    from redax.models.scots_dcdc import run_dcdc
 
     r = run_dcdc(mgr, order=order)
     s = r.seconds
@@ -144,7 +144,7 @@ def scots_dcdc(mgr: Manager, order: Sequence[str] | None) -> Run:
 
 
 def _every_cell():
-    from redax.samplers import Exhaustive
+    from redax.abstraction.samplers import Exhaustive
     return Exhaustive()
 
 

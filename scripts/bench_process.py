@@ -3,7 +3,7 @@
 Import, 15,000 random boxes of width 4% at 7 bits (sound interval enclosure), the decomposed
 reach game to [1, 1.5]^2 at any heading; one fresh process per run, on the default engine or
 the one `REDAX_BDD_ENGINE` names. The sound boxes read only the names and bounds of the model,
-so `redax.examples.DubinsModel` stands in for the environment's simulator (no Gymnasium).
+so `redax.models.dubins.DubinsModel` stands in for the environment's simulator (no Gymnasium).
 Prints the winning states, the steps and the wall and CPU seconds from the first import:
 
     REDAX_BDD_ENGINE=oxidd python scripts/bench_process.py
@@ -14,9 +14,9 @@ import time
 T0, C0 = time.perf_counter(), time.process_time()
 
 from redax import Manager  # noqa: E402  (the imports are part of what is timed)
-from redax.examples import DubinsModel, dubins_problem, dubins_sound  # noqa: E402
-from redax.pipeline import abstract_problem, synthesize  # noqa: E402
-from redax.samplers import RandomBoxes  # noqa: E402
+from redax.abstraction.samplers import RandomBoxes  # noqa: E402
+from redax.models.dubins import DubinsModel, dubins_problem, dubins_sound  # noqa: E402
+from redax.pipeline.stages import abstract_problem, synthesize  # noqa: E402
 
 
 def main() -> None:

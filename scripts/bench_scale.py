@@ -15,7 +15,7 @@ Tables:
   start-up excluded and reported apart; `speedup_*` is against the first worker count of the
   same executor; all interfaces must be equal;
 - build: the BDDs of the same samples built in the parent (`build`) or by 2 workers in their own
-  managers and merged by shared refinement (`redax.distbuild`);
+  managers and merged by shared refinement (`redax.abstraction.distbuild`);
 - capacity (before and after): the speed-up 2 processes of pure Python get right now.
 The machine may be shared: `load` is the 1-minute load average before and after each row.
 """
@@ -31,11 +31,11 @@ import time
 import numpy as np
 
 from envs import LanderSimulator, paper_to_action
-from redax.abstraction import build, sample
-from redax.distbuild import build_in_workers
-from redax.lander import lander_empirical, lander_problem
-from redax.parallel import LocalPool, open_executor, run_tasks
-from redax.samplers import ShiftedGrids
+from redax.abstraction.build import build, sample
+from redax.abstraction.distbuild import build_in_workers
+from redax.abstraction.parallel import LocalPool, open_executor, run_tasks
+from redax.abstraction.samplers import ShiftedGrids
+from redax.models.lander import lander_empirical, lander_problem
 
 
 def _tiny(shared: object, k: int) -> np.ndarray:

@@ -27,9 +27,9 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 import envs
 from controllers import ControllerPolicy, ControllerShield, sample_winning
 from redax import MemorylessController
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
 
 
 class WinningStarts:

@@ -38,7 +38,8 @@ import time
 from envs import paper_to_action
 from envs.lunar_lander import DEFAULT_INITIAL
 from redax import DecompCPre, Interface, ReachGame, abstract
-from redax.lander import (
+from redax.abstraction.samplers import Exhaustive
+from redax.models.lander import (
     LANDER_U1,
     LANDING_TARGET,
     STATES,
@@ -46,7 +47,6 @@ from redax.lander import (
     lander_problem,
     lander_sound,
 )
-from redax.samplers import Exhaustive
 
 HORIZONTAL = ("px", "vx", "theta", "omega")
 COMPONENTS = ("F_px", "F_vx", "F_theta", "F_omega")

@@ -1,7 +1,7 @@
 """Measurement: how the 6-D landing game grows, and whether its basin reaches the resets.
 
-The landing problem of `redax.lander` on a grid of `--bits` (px, py, vx, vy, theta, omega), the
-vx, theta and omega domains narrowed to +-`--domain`, abstracted from every input cell with the
+The landing problem of `redax.models.lander` on a grid of `--bits` (px, py, vx, vy, theta, omega),
+the vx, theta and omega domains narrowed to +-`--domain`, abstracted from every input cell with the
 sound enclosure of the identified model, and its reach-avoid game with the exact decomposed
 predecessor (with `--max-nodes`, the coarsening one under that node budget). After each step
 it reports the step's wall and CPU seconds, the iterate's BDD nodes and states, the fraction
@@ -23,10 +23,10 @@ import time
 from envs import paper_to_action
 from envs.lunar_lander import DEFAULT_INITIAL
 from redax import Interface
-from redax.games import ReachAvoidGame
-from redax.lander import STATES, lander_model, lander_problem, lander_sound
-from redax.pipeline import abstract_problem, predecessor
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.lander import STATES, lander_model, lander_problem, lander_sound
+from redax.pipeline.stages import abstract_problem, predecessor
+from redax.synthesis.games import ReachAvoidGame
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:

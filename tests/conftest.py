@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from redax import Manager
-from redax.bdd import ENGINE_VARIABLE, ENGINES, default_engine
+from redax.core.bdd import ENGINE_VARIABLE, ENGINES, default_engine
 
 # BDD work makes examples uneven in time: no per-example deadline; CI-sized example counts.
 settings.register_profile(

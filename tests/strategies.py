@@ -24,8 +24,8 @@ import numpy as np
 from hypothesis import strategies as st
 
 from redax import DynamicCover, FixedCover, Interface, Manager
-from redax.bdd import Node
-from redax.spaces import Space
+from redax.core.bdd import Node
+from redax.core.spaces import Space
 
 MAX_TOTAL_BITS = 9
 """Cap on the bits of a random signature (truth tables have 2^bits entries)."""

@@ -24,10 +24,10 @@ from redax import (
     UnknownVariableError,
     abstract,
 )
-from redax.abstraction import build, cell_box, declare_by_sharing, meeting_ranges, sample
-from redax.examples import DubinsModel, dubins_box, dubins_specs
-from redax.merge import product_bdds
-from redax.overapprox import _expm
+from redax.abstraction.build import build, cell_box, declare_by_sharing, meeting_ranges, sample
+from redax.abstraction.merge import product_bdds
+from redax.abstraction.overapprox import _expm
+from redax.models.dubins import DubinsModel, dubins_box, dubins_specs
 
 POS = DynamicCover(-2.0, 2.0)
 
@@ -316,7 +316,7 @@ def test_specs_that_do_not_match_the_system_are_refused():
 
 
 def test_growth_bound_exponentials_are_computed_once_per_distinct_matrix():
-    from redax.overapprox import _expm_distinct
+    from redax.abstraction.overapprox import _expm_distinct
 
     rng = np.random.default_rng(5)
     distinct = rng.normal(size=(7, 3, 3)) * 0.4
@@ -347,8 +347,8 @@ def test_the_default_order_puts_the_most_read_group_on_top_with_its_aliases():
 
 
 def test_abstracting_a_problem_declares_its_order_first():
-    from redax.examples import dubins_problem
-    from redax.pipeline import abstract_problem
+    from redax.models.dubins import dubins_problem
+    from redax.pipeline.stages import abstract_problem
 
     problem = dubins_problem(4, mgr=Manager())
     fresh = Manager()

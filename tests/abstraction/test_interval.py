@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from redax.core.interval import Interval, cos, monotone, sin, stack, wrap
 from redax.errors import SpaceError
-from redax.interval import Interval, cos, monotone, sin, stack, wrap
 
 finite = st.floats(-50, 50, allow_nan=False)
 

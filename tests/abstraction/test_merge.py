@@ -16,8 +16,8 @@ from redax import (
     NotRefinableError,
     refine_all,
 )
-from redax.abstraction import InterfaceSpec, Samples, build
-from redax.merge import product_bdds
+from redax.abstraction.build import InterfaceSpec, Samples, build
+from redax.abstraction.merge import product_bdds
 
 X = DynamicCover(0.0, 1.0)
 TH = DynamicCover(-np.pi, np.pi, periodic=True)
@@ -140,9 +140,9 @@ def relations(draw):
 @settings(max_examples=60, deadline=None)
 @given(relations())
 def test_the_relation_built_node_by_node_is_the_expanded_one(case):
-    from redax.abstraction import declare_by_sharing
-    from redax.merge import RangeBDDs, _expand, _range_leaves, range_relation
-    from redax.samplers import Axis
+    from redax.abstraction.build import declare_by_sharing
+    from redax.abstraction.merge import RangeBDDs, _expand, _range_leaves, range_relation
+    from redax.abstraction.samplers import Axis
 
     axes, output, order, seed = case
     inputs = {n: (v[0] if v[1] is None else v) for n, v in axes.items()}
@@ -171,7 +171,7 @@ def test_the_relation_built_node_by_node_is_the_expanded_one(case):
 
 
 def test_hashed_and_sorted_distinct_keys_agree():
-    from redax.merge import hash_unique
+    from redax.abstraction.merge import hash_unique
 
     rng = np.random.default_rng(1)
     for n, card in ((1, 1), (50, 3), (70_000, 500), (70_000, 10**15)):

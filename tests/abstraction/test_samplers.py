@@ -18,7 +18,7 @@ from redax import (
     ShiftedGrids,
     SpaceError,
 )
-from redax.samplers import Axis
+from redax.abstraction.samplers import Axis
 
 
 def cells_of(lo: int, hi: int, m: int) -> frozenset[int]:

@@ -13,9 +13,9 @@ import pytest
 import envs
 from controllers import ControllerPolicy
 from redax import GameResult, Interface, MemorylessController, Problem
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
 
 
 @dataclass

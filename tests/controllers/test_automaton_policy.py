@@ -22,9 +22,9 @@ from redax import (
     sequence,
     solve,
 )
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, predecessor
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, predecessor
 
 OBSTACLE = ((-0.2, 0.2), (-0.2, 0.2))
 

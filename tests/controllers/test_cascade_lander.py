@@ -20,10 +20,10 @@ import envs  # noqa: F401  (registers redax/LunarLander-v0)
 from controllers import validate_from_reset
 from controllers.cascade_policy import CascadePolicy
 from controllers.load import load_policy
-from redax.bdd import default_engine
-from redax.cascade_file import save_cascade
-from redax.interval import Interval
-from redax.lander_cascade import REFERENCES, DescentModel, synthesize_lander_cascade
+from redax.core.bdd import default_engine
+from redax.core.interval import Interval
+from redax.models.lander_cascade import REFERENCES, DescentModel, synthesize_lander_cascade
+from redax.pipeline.cascade_file import save_cascade
 
 RESETS = 200
 

@@ -13,9 +13,9 @@ import pytest
 import envs
 from controllers import ControllerPolicy, HoldAction, validate, validate_from_reset
 from redax import ControllerError
-from redax.lander import lander_model, lander_problem, lander_sound
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.lander import lander_model, lander_problem, lander_sound
+from redax.pipeline.stages import abstract_problem, synthesize
 
 
 @pytest.fixture(scope="module")

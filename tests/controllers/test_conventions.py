@@ -24,7 +24,7 @@ from controllers import (
     validate_from_reset,
 )
 from redax import ControllerError
-from redax.examples import dubins_action
+from redax.models.dubins import dubins_action
 
 
 def _points(n: int, seed: int) -> np.ndarray:

@@ -11,12 +11,12 @@ from gymnasium.utils.env_checker import check_env
 from controllers.gym_simulator import GymSimulator
 from controllers.gym_tasks import SetStateOnReset, entry_step, stays_inside
 from redax import SpaceError
-from redax.abstraction import abstract
-from redax.classic import mountain_car_box, mountain_car_step, pendulum_step
-from redax.interval import Interval
-from redax.overapprox import Empirical
-from redax.samplers import Exhaustive
-from redax.system import Control, Reach, State, build_problem
+from redax.abstraction.build import abstract
+from redax.abstraction.overapprox import Empirical
+from redax.abstraction.samplers import Exhaustive
+from redax.core.interval import Interval
+from redax.models.classic import mountain_car_box, mountain_car_step, pendulum_step
+from redax.pipeline.system import Control, Reach, State, build_problem
 
 
 def _car(**kw) -> GymSimulator:

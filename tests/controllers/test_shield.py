@@ -12,9 +12,9 @@ from gymnasium.utils.env_checker import check_env
 import envs
 from controllers import ControllerPolicy, ControllerShield, sample_winning
 from redax import ControllerError, SafetyGame
-from redax.examples import dubins_problem, dubins_sound
-from redax.pipeline import abstract_problem, predecessor
-from redax.samplers import Exhaustive
+from redax.abstraction.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, predecessor
 
 OBSTACLE = ((0.4, 1.0), (-0.8, 0.6))
 

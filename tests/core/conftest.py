@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from redax.bdd import ENGINE_VARIABLE, default_engine
+from redax.core.bdd import ENGINE_VARIABLE, default_engine
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:

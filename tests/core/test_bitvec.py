@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax import Manager
-from redax.bitvec import IntervalBDDs, code_bdd, from_bits, gray, interval_bdd, to_bits, ungray
+from redax.core.bitvec import IntervalBDDs, code_bdd, from_bits, gray, interval_bdd, to_bits, ungray
 
 
 def _codes_of(mgr: Manager, node, bits: list[str]) -> set[int]:

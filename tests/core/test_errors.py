@@ -24,7 +24,7 @@ from redax import (
     SpaceError,
     UnknownVariableError,
 )
-from redax.ops import coarsen, compose, ihide, ohide, refine, refine_all, rename, series
+from redax.core.ops import coarsen, compose, ihide, ohide, refine, refine_all, rename, series
 
 X = DynamicCover(0.0, 8.0)
 Y = DynamicCover(-1.0, 1.0)

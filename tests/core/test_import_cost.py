@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from redax.bdd import ENGINE_VARIABLE
+from redax.core.bdd import ENGINE_VARIABLE
 
 HEAVY = ("dd", "networkx", "matplotlib", "gymnasium", "tqdm", "concurrent.futures",
          "multiprocessing", "asyncio", "distributed", "ray")

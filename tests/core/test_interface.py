@@ -16,8 +16,8 @@ from redax import (
     Manager,
     ReachAvoidGame,
 )
-from redax.bdd import bit_name, split_bit
-from redax.ops import ihide, nonblock, ohide
+from redax.core.bdd import bit_name, split_bit
+from redax.core.ops import ihide, nonblock, ohide
 from tests.strategies import small_spaces
 
 X = DynamicCover(0.0, 8.0)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from redax import DiscreteSet, DynamicCover, Interface, Manager
-from redax.ops import coarsen, compose, ihide, nonblock, ohide, refine, refine_all, rename
+from redax.core.ops import coarsen, compose, ihide, nonblock, ohide, refine, refine_all, rename
 
 X8 = DynamicCover(0.0, 8.0)  # 3 bits: cells [i, i + 1)
 RING8 = DynamicCover(0.0, 8.0, periodic=True)

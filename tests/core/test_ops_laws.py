@@ -10,7 +10,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from redax import Interface, Manager
-from redax.ops import (
+from redax.core.ops import (
     coarsen,
     compose,
     ihide,

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Manager, OutOfDomainError
-from redax.spaces import Space
+from redax.core.spaces import Space
 
 EXAMPLES = settings(max_examples=100, deadline=None)
 SUB = 16  # lattice of box ends: 1/SUB of a cell
@@ -358,7 +358,7 @@ def test_box_rules_on_faces_closed_half_open_and_inner(data, lb_ub, periodic, ki
 
 def test_an_obstacle_edge_on_a_face_keeps_its_row_of_cells() -> None:
     """px in [0, 1] on 8 cells of [-2, 2]: the cell [-0.5, 0] touches it at 0 and is avoided."""
-    from redax.examples import dubins_problem
+    from redax.models.dubins import dubins_problem
 
     problem = dubins_problem(3, obstacles=[((0.0, 1.0), (-0.5, 0.5))])
     assert problem.safe().count() == 8**3 - 4 * 4 * 8  # half-open cells left 8^3 - 3 * 3 * 8

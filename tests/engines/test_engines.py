@@ -14,9 +14,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from redax import DynamicCover, Interface, Manager
-from redax.bdd import ENGINE_VARIABLE, THREADS_VARIABLE, default_engine
+from redax.core.bdd import ENGINE_VARIABLE, THREADS_VARIABLE, default_engine
 from redax.errors import BDDMemoryError, EngineError
-from redax.persist import load_interface, save_interface
+from redax.files.persist import load_interface, save_interface
 from tests.strategies import table_bdd, tables
 
 HAVE_OXIDD = importlib.util.find_spec("oxidd") is not None
@@ -62,7 +62,7 @@ def test_a_dump_from_one_engine_loads_on_another_to_the_same_function(
     a, abits = _manager(src)
     f = table_bdd(a, abits, table)
     if f in (a.true, a.false):
-        return  # dd's JSON format holds no constant roots (redax.persist saves them by value)
+        return  # dd's JSON format holds no constant roots (redax.files.persist saves them by value)
     b, bbits = _manager(dst)
     g = b.loads(a.dumps({"f": f, "not_f": ~f}))
     assert g["f"] == table_bdd(b, bbits, table) and g["not_f"] == ~g["f"]
@@ -105,7 +105,7 @@ def test_a_saved_interface_loads_on_another_engine(src: str, dst: str, tmp_path)
 
 @needs_oxidd
 def test_oxidd_collects_its_garbage_and_its_full_store_is_a_bdd_memory_error() -> None:
-    from redax import oxidd_engine as ox
+    from redax.core import oxidd_engine as ox
 
     cache = ox.CACHE_ENTRIES * ox.BYTES_PER_CACHE_ENTRY
     mgr = Manager("oxidd", max_memory=cache + 200_000 * ox.BYTES_PER_NODE)  # 200k nodes

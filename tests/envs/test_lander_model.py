@@ -1,14 +1,14 @@
-"""The identified free-flight model of redax.lander_model against the pymunk simulator: the same
-successors to ~1e-15, and its interval enclosure contains every pymunk successor, on 10^6 random
-one-frame samples and 10^5 nine-frame boxes (points drawn inside small boxes)."""
+"""The identified free-flight model of redax.models.lander_model against the pymunk simulator: the
+same successors to ~1e-15, and its interval enclosure contains every pymunk successor, on 10^6
+random one-frame samples and 10^5 nine-frame boxes (points drawn inside small boxes)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from envs import REGION, LanderSimulator
-from redax.interval import Interval
-from redax.lander_model import LanderModel, engine_powers, lander_box
+from redax.core.interval import Interval
+from redax.models.lander_model import LanderModel, engine_powers, lander_box
 
 
 def _actions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -59,7 +59,7 @@ def test_every_touchdown_in_the_landing_target_lands_with_the_engines_off() -> N
     import gymnasium
 
     import envs
-    from redax.lander import LANDING_REGION, LANDING_TARGET
+    from redax.models.lander import LANDING_REGION, LANDING_TARGET
 
     box = np.array([LANDING_TARGET["px"], (0.0, 0.03), LANDING_TARGET["vx"],
                     (LANDING_REGION["vy"][0], 0.0), LANDING_TARGET["theta"],

@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 
 from controllers import ControllerPolicy
 from redax import ControllerError, DiscreteSet, DynamicCover, FixedCover, export_c, export_npz
-from redax.export_c import c_source
-from redax.lookup_table import LookupTable
-from redax.persist import load_controller
+from redax.export.export_c import c_source
+from redax.export.lookup_table import LookupTable
+from redax.synthesis.controller_files import load_controller
 from redax_cli.export import parse
 from redax_cli.main import main as redax_main
 
@@ -205,7 +205,7 @@ def test_exports_refuse_what_they_cannot_quantize(controller, tmp_path):
     with pytest.raises(ControllerError, match="exceeds max_cells = 1000"):
         export_npz(controller, tmp_path / "t.npz", max_cells=1000)
     from redax import Manager
-    from redax.controller import MemorylessController
+    from redax.synthesis.controller import MemorylessController
 
     mgr = Manager()
     mgr.register("k", DiscreteSet(4))

@@ -14,23 +14,22 @@ from hypothesis import strategies as st
 
 from controllers import ControllerPolicy
 from redax import DiscreteSet, DynamicCover, EmbeddedGrid, Interface, Manager, PersistError
-from redax.bundle_format import MAGIC
-from redax.controller import MemorylessController
-from redax.examples import dubins_problem, dubins_sound
-from redax.persist import (
+from redax.abstraction.samplers import Exhaustive
+from redax.files.bundle_format import MAGIC
+from redax.files.persist import (
     Bundle,
-    load_controller,
     load_interface,
     read_bundle,
     read_document,
-    save_controller,
     save_interface,
     space_from_dict,
     space_to_dict,
     write_bundle,
 )
-from redax.pipeline import abstract_problem, synthesize
-from redax.samplers import Exhaustive
+from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.stages import abstract_problem, synthesize
+from redax.synthesis.controller import MemorylessController
+from redax.synthesis.controller_files import load_controller, save_controller
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
@@ -80,7 +79,7 @@ def test_interface_loads_in_a_fresh_process(tmp_path):
     f = _sample_interface(mgr)
     path = tmp_path / "f.redax"
     save_interface(path, f)
-    code = ("import sys; from redax.persist import load_interface; "
+    code = ("import sys; from redax.files.persist import load_interface; "
             "f = load_interface(sys.argv[1]); print(f.count_nb(), f.nodes)")
     out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
                          text=True, check=True, cwd=ROOT)
@@ -309,7 +308,7 @@ def test_node_tables_give_back_the_same_functions(rows):
 def test_saving_is_atomic(tmp_path, monkeypatch):
     """A save that dies before its final rename leaves the previous file intact and no
     temporary file behind."""
-    import redax.persist as persist
+    import redax.files.persist as persist
 
     mgr = Manager()
     f = _sample_interface(mgr)
@@ -332,7 +331,7 @@ def test_saving_is_atomic(tmp_path, monkeypatch):
                                      b"\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03\xcb\xff",
                                      bytes(range(256))], ids=["png", "gzip", "random"])
 def test_binary_files_are_refused_naming_the_file(tmp_path, content):
-    from redax.checkpoint import load_game_checkpoint
+    from redax.synthesis.game_checkpoint import load_game_checkpoint
 
     bad = tmp_path / "picture.redax"
     bad.write_bytes(content)
@@ -342,7 +341,7 @@ def test_binary_files_are_refused_naming_the_file(tmp_path, content):
 
 
 def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
-    from redax.persist import remove_stale_temporaries
+    from redax.files.persist import remove_stale_temporaries
 
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True, check=True)
@@ -359,7 +358,7 @@ def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
 def test_saving_writes_nothing_but_the_file(tmp_path, monkeypatch, dubins_controller):
     """BDDs are dumped in memory: no folder or file appears beside the target, even for a
     moment (dd's own dump made a tmpXXXX/ folder beside it)."""
-    import redax.persist as persist
+    import redax.files.persist as persist
 
     seen: list[list[str]] = []
     write = persist.atomic_write

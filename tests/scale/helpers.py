@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from redax.overapprox import Empirical
+from redax.abstraction.overapprox import Empirical
 
 
 class KillsItsWorkerOnce(Empirical):

@@ -15,8 +15,9 @@ from redax import (
     compose,
     downsample_with_progress,
 )
-from redax.checkpoint import Checkpoint, load_game_checkpoint
 from redax.errors import PersistError
+from redax.files.checkpoint import Checkpoint
+from redax.synthesis.game_checkpoint import load_game_checkpoint
 from tests.synthesis.drift import CONTROL, STATES, box, drift
 
 
@@ -125,7 +126,7 @@ def test_resumed_downsampling_game_continues_at_its_level(tmp_path) -> None:
 
 
 def test_the_run_configuration_is_recorded_and_read_back(tmp_path) -> None:
-    from redax.checkpoint import checkpoint_config
+    from redax.files.checkpoint import checkpoint_config
 
     mgr, comps = drift(5)
     path = tmp_path / "g.redax"

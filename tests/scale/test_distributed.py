@@ -12,12 +12,12 @@ import pytest
 
 from envs import DubinsSimulator
 from redax import Manager
-from redax.abstraction import build, sample
-from redax.checkpoint import SamplingCheckpoint
-from redax.examples import dubins_box, dubins_specs
-from redax.overapprox import Empirical, SoundBox
-from redax.parallel import LocalPool, open_executor, run_tasks
-from redax.samplers import RandomBoxes
+from redax.abstraction.build import build, sample
+from redax.abstraction.overapprox import Empirical, SoundBox
+from redax.abstraction.parallel import LocalPool, open_executor, run_tasks
+from redax.abstraction.samplers import RandomBoxes
+from redax.files.checkpoint import SamplingCheckpoint
+from redax.models.dubins import dubins_box, dubins_specs
 from tests.scale.helpers import Counting, KillsItsWorkerOnce
 
 EMP = {"k": 4, "relative": 0.1}
@@ -130,7 +130,7 @@ def test_checkpointed_sampling_resumes_with_the_missing_tasks(serial, tmp_path) 
 
 
 def test_partial_interfaces_built_by_workers_merge_to_the_parent_build() -> None:
-    from redax.distbuild import build_in_workers
+    from redax.abstraction.distbuild import build_in_workers
 
     sound = sample(dubins_specs(5)[2], DubinsSimulator(), RandomBoxes(2000, 0.1, seed=4),
                    SoundBox(dubins_box), executor="serial")

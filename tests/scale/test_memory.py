@@ -11,9 +11,9 @@ import sys
 
 import pytest
 
-from redax.bdd import default_engine
-from redax.checkpoint import load_game_checkpoint
-from redax.examples import dubins_problem
+from redax.core.bdd import default_engine
+from redax.models.dubins import dubins_problem
+from redax.synthesis.game_checkpoint import load_game_checkpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # bytes: CUDD holds ~17.7 MB after the 6-bit abstraction, ~20 MB at step 5; oxidd (live nodes
@@ -69,7 +69,7 @@ def test_resuming_without_the_cap_gives_the_uninterrupted_result(capped, tmp_pat
 
 
 def test_the_coarsening_budget_can_trigger_on_memory() -> None:
-    from redax.pipeline import NodeBudget
+    from redax.pipeline.stages import NodeBudget
 
     problem = dubins_problem(5)
     z = problem.target()

@@ -8,9 +8,9 @@ import argparse
 
 import pytest
 
-from redax.checkpoint import Checkpoint
-from redax.examples import dubins_problem
-from redax.games import GameResult, IterationRecord
+from redax.files.checkpoint import Checkpoint
+from redax.models.dubins import dubins_problem
+from redax.synthesis.games import GameResult, IterationRecord
 from redax_cli.exits import EXIT_MEMORY
 from redax_cli.outdir import OutputFolder
 from redax_cli.run import CheckpointPlan, stop_if_partial

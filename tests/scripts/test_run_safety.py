@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from redax.persist import load_controller, save_controller
+from redax.synthesis.controller_files import load_controller, save_controller
 from tests.scripts.test_dubins_script import ROOT, run
 
 RESULT_NAMES = {"summary.json", "controller.redax", "checkpoint.redax",

@@ -1,5 +1,5 @@
-"""SCOTS v0.2's vehicle benchmark (redax.scots_vehicle, redax scots-vehicle): its grids, target,
-obstacles and interfaces against SCOTS's own formulas evaluated by brute force in numpy, the
+"""SCOTS v0.2's vehicle benchmark (redax.models.scots_vehicle, redax scots-vehicle): its grids,
+target, obstacles and interfaces against SCOTS's own formulas evaluated by brute force in numpy, the
 full run's 48,018 cells, and the program's files, exit codes and refusals (real BDD engines)."""
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from redax import Manager, UnknownVariableError, load_controller
-from redax.bdd import default_engine
-from redax.dense import grid_table
-from redax.scots_vehicle import (
+from redax.core.bdd import default_engine
+from redax.core.dense import grid_table
+from redax.models.scots_vehicle import (
     SCOTS_VEHICLE,
     TAU,
     VEHICLE_OBSTACLES,

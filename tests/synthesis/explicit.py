@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from redax import DiscreteSet, DynamicCover, Interface, Manager
-from redax.bitvec import code_bdd
-from redax.spaces import Space
+from redax.core.bitvec import code_bdd
+from redax.core.spaces import Space
 
 State = tuple[int, ...]
 
@@ -205,7 +205,7 @@ def product_system(sys: System, automaton, labels: dict[str, set[State]], var: s
                    ) -> System:
     """The explicit product with a deterministic automaton: states `(s, q)` (q an index), and
     `succ((s, q), u) = {(t, δ(q, v(t))) : t in succ(s, u)}` (a blocking input still blocks)."""
-    from redax.product import automaton_space, declare_automaton
+    from redax.synthesis.product import automaton_space, declare_automaton
 
     declare_automaton(sys.mgr, automaton, var)
     space = automaton_space(automaton)

@@ -1,4 +1,4 @@
-"""The inner loop of a cascade (`redax.cascade`) on a double integrator's velocity loop.
+"""The inner loop of a cascade (`redax.pipeline.cascade`) on a double integrator's velocity loop.
 
 The inner state is the velocity `v` on [-1, 1] at 6 bits (cells of width W = 1/32), the input
 the acceleration `a` in {-1, -1/2, 0, 1/2, 1}, one frame `v+ = v + a DT` with DT = 1/16 (a
@@ -20,15 +20,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from redax.cascade import INIT, InnerLoop, inner_loop, switch_region
+from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.samplers import Exhaustive
+from redax.core.interface import Interface
+from redax.core.interval import Interval, stack
 from redax.errors import SynthesisError
-from redax.interface import Interface
-from redax.interval import Interval, stack
-from redax.overapprox import SoundBox
-from redax.pipeline import abstract_problem
-from redax.problem import Problem
-from redax.samplers import Exhaustive
-from redax.system import Control, Safety, State, build_problem, signature
+from redax.pipeline.cascade import INIT, InnerLoop, inner_loop, switch_region
+from redax.pipeline.problem import Problem
+from redax.pipeline.stages import abstract_problem
+from redax.pipeline.system import Control, Safety, State, build_problem, signature
 from tests.synthesis import explicit
 from tests.synthesis.test_reachability import Cell, Explicit, Pair
 

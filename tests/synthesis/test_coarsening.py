@@ -19,7 +19,7 @@ from redax import (
     downsample_with_progress,
     greedy_quantization,
 )
-from redax.coarsening import CoarsenContext
+from redax.synthesis.coarsening import CoarsenContext
 from tests.synthesis.drift import CONTROL, STATES, P, drift
 
 NB = 6

@@ -104,9 +104,9 @@ def test_coarsening_safety_game_matches_the_coarsened_brute_force(seed: int,
 @pytest.fixture(scope="module")
 def dubins6():
     from envs import DubinsSimulator
-    from redax.examples import dubins_problem, dubins_sound
-    from redax.pipeline import abstract_problem, synthesize
-    from redax.samplers import Exhaustive
+    from redax.abstraction.samplers import Exhaustive
+    from redax.models.dubins import dubins_problem, dubins_sound
+    from redax.pipeline.stages import abstract_problem, synthesize
 
     pb = dubins_problem(6)
     comps = abstract_problem(pb, DubinsSimulator(), Exhaustive(), dubins_sound())

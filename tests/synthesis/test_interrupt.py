@@ -15,7 +15,7 @@ from redax import (
     SynthesisError,
     compose,
 )
-from redax.bdd import is_memory_error
+from redax.core.bdd import is_memory_error
 from tests.synthesis.drift import CONTROL, STATES, box, drift
 
 

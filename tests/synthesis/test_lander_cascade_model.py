@@ -1,8 +1,8 @@
 """The lander cascade's two models against the identified free flight, frame by frame.
 
 The inner loop is synthesized once (about 10 s); every test flies the identified model
-(`redax.lander_model.lander_frame`, which agrees with pymunk in flight) with the inner policy's
-own rule, and checks what the outer abstraction assumes: the attitude stays in its step's
+(`redax.models.lander_model.lander_frame`, which agrees with pymunk in flight) with the inner
+policy's own rule, and checks what the outer abstraction assumes: the attitude stays in its step's
 envelopes, and `DescentModel`'s frame bounds, end box and hull box contain every frame.
 """
 
@@ -13,11 +13,12 @@ import pytest
 
 from controllers.cascade_policy import InnerTable
 from envs import paper_to_action
-from redax.bdd import Manager
-from redax.cascade import INIT, inner_loop
-from redax.interval import Interval
-from redax.lander import LANDER_U1
-from redax.lander_cascade import (
+from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.samplers import Exhaustive
+from redax.core.bdd import Manager
+from redax.core.interval import Interval
+from redax.models.lander import LANDER_U1
+from redax.models.lander_cascade import (
     ATTITUDE_REGION,
     OUTER_FRAMES,
     PY_CEILING,
@@ -32,10 +33,9 @@ from redax.lander_cascade import (
     step_bounds,
     tube,
 )
-from redax.lander_model import engine_powers, lander_frame, powers_to_action
-from redax.overapprox import SoundBox
-from redax.pipeline import abstract_problem
-from redax.samplers import Exhaustive
+from redax.models.lander_model import engine_powers, lander_frame, powers_to_action
+from redax.pipeline.cascade import INIT, inner_loop
+from redax.pipeline.stages import abstract_problem
 
 
 @pytest.fixture(scope="module")
@@ -159,8 +159,8 @@ def test_the_reference_component_blocks_only_the_switches_the_inner_loop_refuses
     """F_r reads (r, rn) and sees the slow states as hidden, over their whole domains: it
     blocks the two switches from the reset box that take more than 19 frames (init -> +-a)
     and nothing else, whatever the slow states may do."""
-    from redax.abstraction import abstract
-    from redax.lander_cascade import descent_problem
+    from redax.abstraction.build import abstract
+    from redax.models.lander_cascade import descent_problem
 
     problem = descent_problem(inner, inner.steps["0", "0"].controller.mgr)
     model = DescentModel(inner, list(REFERENCES))

@@ -7,7 +7,7 @@ import pytest
 
 import envs
 from redax import ControllerError, DiscreteSet, SynthesisError
-from redax.lander import IDLE, LANDER_U1, LANDING_REGION, lander_model, lander_problem
+from redax.models.lander import IDLE, LANDER_U1, LANDING_REGION, lander_model, lander_problem
 
 
 def test_region_and_bits_replace_the_presets_and_nothing_else():

@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax import ControlPre, DecompCPre, ReachAvoidGame, ReachGame, SafetyGame
-from redax.automaton import ACCEPTANCE, Automaton
-from redax.objectives import solve
-from redax.product import Product
+from redax.synthesis.automaton import ACCEPTANCE, Automaton
+from redax.synthesis.objectives import solve
+from redax.synthesis.product import Product
 from tests.synthesis.explicit import (
     product_system,
     random_subset,

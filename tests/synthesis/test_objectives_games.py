@@ -16,8 +16,8 @@ from redax import (
     persistence,
     solve,
 )
-from redax.coarsening import CoarseningPre
-from redax.product import Product
+from redax.synthesis.coarsening import CoarseningPre
+from redax.synthesis.product import Product
 from tests.synthesis.drift import CONTROL, STATES, box, drift
 from tests.synthesis.test_interrupt import _stop_at
 

@@ -1,4 +1,4 @@
-"""The variable order a game chooses by measurement (`redax.order_probe`): the two layouts, the
+"""The variable order a game chooses by measurement (`redax.core.order_probe`): the two layouts, the
 bits' places, that the choice never changes a result, and when no choice is made."""
 
 from __future__ import annotations
@@ -6,9 +6,9 @@ from __future__ import annotations
 import pytest
 
 from redax import DecompCPre, Manager, ReachAvoidGame
-from redax.abstraction import declare_by_sharing
-from redax.order_probe import MIN_NODES, layouts, levels_of, order_probe
-from redax.scots_vehicle import abstract_vehicle, vehicle_problem
+from redax.abstraction.build import declare_by_sharing
+from redax.core.order_probe import MIN_NODES, layouts, levels_of, order_probe
+from redax.models.scots_vehicle import abstract_vehicle, vehicle_problem
 
 
 def _vehicle(order=None):

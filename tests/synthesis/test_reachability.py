@@ -1,4 +1,4 @@
-"""Forward reachability of a closed loop (`redax.reachability`) against explicit sets.
+"""Forward reachability of a closed loop (`redax.synthesis.reachability`) against explicit sets.
 
 A random affine system `x+ = A x + B u + c` on [-1, 1] (1-2 states, each at 2 or 3 bits or on a
 5-cell SCOTS grid whose 3-bit code has unused codes; a control of 2-3 values, evenly spaced or
@@ -25,20 +25,20 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax.bdd import Node
-from redax.bitvec import code_bdd
-from redax.controller import MemorylessController
+from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.samplers import Exhaustive
+from redax.core.bdd import Node
+from redax.core.bitvec import code_bdd
+from redax.core.interface import Interface
+from redax.core.interval import Interval, stack
+from redax.core.spaces import DiscreteSet
 from redax.errors import SynthesisError
-from redax.games import SafetyGame
-from redax.interface import Interface
-from redax.interval import Interval, stack
-from redax.overapprox import SoundBox
-from redax.pipeline import abstract_problem, predecessor
-from redax.problem import NEXT, Problem
-from redax.reachability import cell_box, forward_reach, least_cost_rule
-from redax.samplers import Exhaustive
-from redax.spaces import DiscreteSet
-from redax.system import Component, Control, Safety, State, build_problem, signature
+from redax.pipeline.problem import NEXT, Problem
+from redax.pipeline.stages import abstract_problem, predecessor
+from redax.pipeline.system import Component, Control, Safety, State, build_problem, signature
+from redax.synthesis.controller import MemorylessController
+from redax.synthesis.games import SafetyGame
+from redax.synthesis.reachability import cell_box, forward_reach, least_cost_rule
 from tests.synthesis import explicit
 
 Cell = tuple[int, ...]

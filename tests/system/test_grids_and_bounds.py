@@ -11,11 +11,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from redax import Manager, SpaceError
-from redax.abstraction import InterfaceSpec, abstract
-from redax.grids import grid_cover, scots_points
-from redax.overapprox import Empirical, GrowthBound, SoundBox
-from redax.samplers import Exhaustive
-from redax.spaces import DynamicCover, EmbeddedGrid
+from redax.abstraction.build import InterfaceSpec, abstract
+from redax.abstraction.grids import grid_cover, scots_points
+from redax.abstraction.overapprox import Empirical, GrowthBound, SoundBox
+from redax.abstraction.samplers import Exhaustive
+from redax.core.spaces import DynamicCover, EmbeddedGrid
 
 
 @given(st.integers(-400, 400), st.integers(2, 300), st.sampled_from([0.05, 0.1, 0.2, 0.25]))

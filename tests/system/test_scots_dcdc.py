@@ -1,5 +1,5 @@
-"""SCOTS's DC-DC boost converter (redax.scots_dcdc): the abstraction of a 41 x 40 grid contains
-the true successors of random points (an exact flow, integrated much finer than the growth
+"""SCOTS's DC-DC boost converter (redax.models.scots_dcdc): the abstraction of a 41 x 40 grid
+contains the true successors of random points (an exact flow, integrated much finer than the growth
 bound does), the growth bound gives the same floats however its boxes are chunked, and the
 full SCOTS grid wins SCOTS's 593,089 cells (real BDD engines)."""
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from redax import Manager
-from redax.abstraction import build, sample
-from redax.bitvec import code_bdd
-from redax.overapprox import GrowthBound
-from redax.samplers import Exhaustive, RandomBoxes
-from redax.scots_dcdc import (
+from redax.abstraction.build import build, sample
+from redax.abstraction.overapprox import GrowthBound
+from redax.abstraction.samplers import Exhaustive, RandomBoxes
+from redax.core.bitvec import code_bdd
+from redax.models.scots_dcdc import (
     DCDC_MODES,
     DCDC_STATES,
     DCDC_TAU,

@@ -1,4 +1,4 @@
-"""The high-level API of `redax.system`: declarations, bad input, objectives, and that a
+"""The high-level API of `redax.pipeline.system`: declarations, bad input, objectives, and that a
 synthesized controller steers its own model (real CUDD)."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from redax import Manager, OutOfDomainError, SpaceError, SynthesisError, UnknownVariableError
-from redax.classic import pendulum_box, pendulum_step
-from redax.system import (
+from redax.models.classic import pendulum_box, pendulum_step
+from redax.pipeline.system import (
     ODE,
     Component,
     Control,
@@ -64,7 +64,7 @@ def test_uneven_control_values_come_back_from_the_controller(tmp_path):
     """x+ = x + u on [0, 8] with u in {-2, -.5, 0}: the controller, its policy, the problem's
     action map and a saved copy all speak in the declared values, not their indices."""
     from controllers import ControllerPolicy
-    from redax.persist import load_controller, save_controller
+    from redax.synthesis.controller_files import load_controller, save_controller
 
     sol = synthesize_controller([State("x", 0.0, 8.0, bits=3)],
                                 [Control("u", (-2.0, -0.5, 0.0))],

@@ -1,0 +1,427 @@
+"""The `oxidd` engine behind `redax.core.bdd.Manager`: the subset of `dd`'s BDD interface it uses.
+
+`oxidd.bcdd.BCDDManager` is a multi-threaded BDD manager with complement edges. It differs from
+CUDD in three ways that this adapter hides:
+
+- it never collects garbage by itself: the adapter collects when the inner node count passes a
+  threshold (twice the nodes alive after the last collection) and before it gives up on a full
+  node store;
+- its node store has a fixed capacity, chosen when the manager is made (from `max_memory`, or
+  from the machine's physical memory); a full store raises `BDDMemoryError`, and so does a cap
+  set later with `configure(max_memory=...)`, checked before every operation while such a cap
+  is set (without one, the collection threshold is checked every 256 operations);
+- variables are numbers: bits are named, and a node's level is its variable's position.
+
+Nodes are `OxNode`s, thin wrappers with `&`, `|`, `~`, `==` and hashing (equal nodes are
+equal functions), so that the rest of redax treats them as it treats `dd` functions.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any
+
+import oxidd
+from oxidd.bcdd import BCDDFunction, BCDDManager
+
+from redax.errors import BDDMemoryError, EngineError
+
+BYTES_PER_NODE = 36
+"""Bytes per inner node slot of oxidd's store and unique table (measured: 35 bytes of resident
+memory per slot on a 2.2-million-node store), for the caps and `memory_in_use`."""
+
+BYTES_PER_CACHE_ENTRY = 20
+"""What one apply-cache entry costs (the cache is allocated when the manager is made)."""
+
+CACHE_ENTRIES = 1 << 18
+"""Apply-cache entries (larger caches measured no faster on the Dubins games; 2^18 is made in
+about 4 ms, 2^20 in 15 ms, which a test suite of many small managers feels)."""
+_GC_MIN = 1 << 22
+"""No collection below this many inner nodes (about 150 MB). A collection also empties oxidd's
+apply cache, so each one costs the recomputation of what the cache held besides its own sweep:
+at 2^20 the two collections of the exhaustive 7-bit Dubins game cost 10-20% of its time. CUDD
+holds about 85 MB on the same game (its peak: 1.2 million nodes of 32 bytes before it collects),
+oxidd 2.6 million nodes without any collection."""
+_CHECK_EVERY = 256
+"""Node operations between two looks at the node count."""
+_MAX_CAPACITY = (1 << 32) - 2
+
+
+def _physical_memory() -> int:
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8 << 30
+
+
+class OxNode:
+    """One BDD function of an `OxiddBDD` (a reference into its manager)."""
+
+    __slots__ = ("f", "bdd")
+
+    def __init__(self, f: BCDDFunction, bdd: OxiddBDD) -> None:
+        self.f, self.bdd = f, bdd
+
+    def _binary(self, op: Callable[[BCDDFunction, BCDDFunction], BCDDFunction], other: OxNode
+                ) -> OxNode:
+        g = other.f
+        return OxNode(self.bdd.run(lambda: op(self.f, g)), self.bdd)
+
+    def __and__(self, other: OxNode) -> OxNode:
+        return self._binary(BCDDFunction.__and__, other)
+
+    def __or__(self, other: OxNode) -> OxNode:
+        return self._binary(BCDDFunction.__or__, other)
+
+    def __invert__(self) -> OxNode:
+        return OxNode(~self.f, self.bdd)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, OxNode) and self.f == other.f
+
+    def __ne__(self, other: object) -> bool:
+        return not self == other
+
+    def __hash__(self) -> int:
+        return hash(self.f)
+
+    @property
+    def dag_size(self) -> int:
+        """Nodes of this BDD, the terminal included (as CUDD counts them)."""
+        return self.f.node_count()
+
+    def __repr__(self) -> str:
+        return f"OxNode({self.f.node_count()} nodes)"
+
+
+class OxiddBDD:
+    """A named-variable BDD manager over `oxidd.bcdd.BCDDManager`, with `dd`'s method names."""
+
+    def __init__(self, *, threads: int = 1, max_memory: int | None = None) -> None:
+        if not isinstance(threads, int) or threads < 1:
+            raise EngineError(f"oxidd needs a positive number of threads, got {threads!r}")
+        budget = _physical_memory() if max_memory is None else int(max_memory)
+        budget -= CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY
+        if budget < BYTES_PER_NODE * 1024:
+            raise BDDMemoryError(
+                f"max_memory={max_memory} leaves no room for oxidd's node store past its "
+                f"{CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY}-byte apply cache")
+        self.capacity = min(_MAX_CAPACITY, budget // BYTES_PER_NODE)
+        self.m = BCDDManager(self.capacity, CACHE_ENTRIES, threads)
+        self.cap = self.capacity  # the node cap in force (lowered by configure(max_memory=...))
+        self.gc_at = min(_GC_MIN, self.cap)
+        self.ops = 0
+        self.check_every = _CHECK_EVERY  # 1 while a cap below the store's capacity is set
+        self.names: list[str] = []
+        self.index: dict[str, int] = {}
+        self._vars: dict[str, BCDDFunction] = {}
+        self._cubes: dict[frozenset[str], BCDDFunction] = {}
+        self._subs: dict[tuple[tuple[str, str | bool], ...], Any] = {}
+
+    # The manager keeps raw functions only: an `OxNode` it held would point back at it, and the
+    # cycle would keep the whole node store alive until Python's cyclic collector ran.
+    @property
+    def true(self) -> OxNode:
+        return OxNode(self.m.true(), self)
+
+    @property
+    def false(self) -> OxNode:
+        return OxNode(self.m.false(), self)
+
+    # -------------------------------------------------------------- memory
+    def run(self, op: Callable[[], BCDDFunction]) -> BCDDFunction:
+        """`op()`, collecting garbage when due, and once more before a full store gives up."""
+        self.ops += 1
+        if self.ops >= self.check_every:
+            self.ops = 0
+            self.check()
+        try:
+            return op()
+        except oxidd.util.DDMemoryError:
+            self.collect()
+            try:
+                return op()
+            except oxidd.util.DDMemoryError:
+                raise BDDMemoryError(
+                    f"oxidd's node store is full ({self.capacity} nodes, "
+                    f"{self.capacity * BYTES_PER_NODE} bytes) even after a garbage collection"
+                ) from None
+
+    def check(self) -> None:
+        """Collect if the node count passed the threshold; raise if it stays above the cap."""
+        if self.m.approx_num_inner_nodes() < self.gc_at:
+            return
+        self.collect()
+        live = self.m.num_inner_nodes()
+        if live > self.cap:
+            raise BDDMemoryError(
+                f"{live} live oxidd nodes ({live * BYTES_PER_NODE} bytes) exceed the memory cap "
+                f"of {self.cap * BYTES_PER_NODE} bytes")
+
+    def collect(self) -> None:
+        """Remove unreferenced nodes; the next collection comes at twice the survivors."""
+        self.m.gc()
+        self.gc_at = min(self.cap, max(_GC_MIN, 2 * self.m.num_inner_nodes()))
+
+    def configure(self, *, reordering: bool | None = None, max_memory: int | None = None
+                  ) -> None:
+        """`dd`'s `configure`: no dynamic reordering; `max_memory` caps the live nodes."""
+        if reordering:
+            raise EngineError("oxidd has no dynamic variable reordering; give the order instead "
+                              "(Manager.reorder with an order)")
+        if max_memory is not None:
+            nodes = (int(max_memory) - CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY) // BYTES_PER_NODE
+            self.cap = max(1, min(self.capacity, nodes))
+            self.gc_at = min(self.gc_at, self.cap)
+            # a cap checked every 256 operations is passed at a point that moves with the
+            # number of calls made before (a run that makes fewer calls hits it later, or not)
+            self.check_every = 1 if self.cap < self.capacity else _CHECK_EVERY
+
+    def memory(self) -> int:
+        """Estimated bytes in use: live inner nodes and the apply cache."""
+        return self.m.num_inner_nodes() * BYTES_PER_NODE + CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY
+
+    def __len__(self) -> int:
+        """Live inner nodes (after a collection)."""
+        self.m.gc()
+        return self.m.num_inner_nodes()
+
+    # -------------------------------------------------------------- variables
+    def declare(self, *names: str) -> None:
+        new = [n for n in names if n not in self.index]
+        if new:
+            for n, v in zip(new, self.m.add_named_vars(new), strict=True):
+                self.names.append(n)
+                self.index[n] = v
+
+    def _var_id(self, bit: str) -> int:
+        try:
+            return self.index[bit]
+        except KeyError:
+            raise EngineError(f"bit {bit!r} is not declared in this oxidd manager") from None
+
+    def level_of_var(self, bit: str) -> int:
+        return self.m.var_to_level(self._var_id(bit))
+
+    def var_at_level(self, level: int) -> str:
+        return self.names[self.m.level_to_var(level)]
+
+    def reorder(self, order: Mapping[str, int]) -> None:
+        """Move the bits to the levels of `order` (bit name -> level); garbage is collected
+        first, as moving a level rewrites every node in it, dead or alive."""
+        self.collect()
+        self.m.set_var_order([self._var_id(b) for b in sorted(order, key=order.__getitem__)])
+
+    # -------------------------------------------------------------- functions
+    def var(self, bit: str) -> OxNode:
+        return OxNode(self._var_f(bit), self)
+
+    def _var_f(self, bit: str) -> BCDDFunction:
+        f = self._vars.get(bit)
+        if f is None:
+            f = self._vars[bit] = self.m.var(self._var_id(bit))
+        return f
+
+    def _cube_of(self, bits: Iterable[str]) -> BCDDFunction:
+        key = frozenset(bits)
+        cube = self._cubes.get(key)
+        if cube is None:
+            cube = self.m.true()
+            for b in sorted(key, key=self.level_of_var, reverse=True):
+                cube = self.run(lambda c=cube, b=b: self._var_f(b) & c)
+            self._cubes[key] = cube
+        return cube
+
+    def exist(self, bits: Iterable[str], u: OxNode) -> OxNode:
+        cube = self._cube_of(bits)
+        return OxNode(self.run(lambda: u.f.exists(cube)), self)
+
+    def forall(self, bits: Iterable[str], u: OxNode) -> OxNode:
+        cube = self._cube_of(bits)
+        return OxNode(self.run(lambda: u.f.forall(cube)), self)
+
+    def and_exists(self, u: OxNode, v: OxNode, bits: Iterable[str]) -> OxNode:
+        """`E bits (u & v)` in one pass."""
+        cube = self._cube_of(bits)
+        return OxNode(self.run(lambda: u.f.apply_exists(oxidd.util.BooleanOperator.AND, v.f,
+                                                        cube)), self)
+
+    def ite(self, c: OxNode, t: OxNode, e: OxNode) -> OxNode:
+        return OxNode(self.run(lambda: c.f.ite(t.f, e.f)), self)
+
+    def let(self, mapping: Mapping[str, str | bool | OxNode], u: OxNode) -> OxNode:
+        """Substitute, simultaneously, a bit (renaming), a constant (cofactor) or a function
+        (composition) for each bit of `mapping`."""
+        key = tuple(sorted(mapping.items(), key=lambda kv: kv[0]))
+        sub = self._subs.get(key) if all(isinstance(v, str | bool) for _, v in key) else None
+        if sub is None:
+            sub = BCDDFunction.make_substitution(
+                [(self._var_id(a), self._replacement(b)) for a, b in key])
+            if all(isinstance(v, str | bool) for _, v in key):
+                self._subs[key] = sub
+        return OxNode(self.run(lambda: u.f.substitute(sub)), self)
+
+    def _replacement(self, value: str | bool | OxNode) -> BCDDFunction:
+        if isinstance(value, bool):
+            return self.m.true() if value else self.m.false()
+        if isinstance(value, OxNode):
+            return value.f
+        return self._var_f(value)
+
+    def cube(self, assignment: Mapping[str, bool]) -> OxNode:
+        out = self.m.true()
+        for b in sorted(assignment, key=self.level_of_var, reverse=True):
+            lit = self._var_f(b) if assignment[b] else ~self._var_f(b)
+            out = self.run(lambda o=out, lit=lit: lit & o)
+        return OxNode(out, self)
+
+    def support(self, u: OxNode) -> set[str]:
+        """The bits `u` depends on (a traversal of its nodes)."""
+        seen: set[BCDDFunction] = set()
+        levels: set[int] = set()
+        stack = [u.f]
+        while stack:
+            g = stack.pop()
+            if g in seen:
+                continue
+            seen.add(g)
+            children = g.cofactors()
+            if children is not None:
+                levels.add(g.node_level())
+                stack.extend(children)
+        return {self.var_at_level(lv) for lv in levels}
+
+    def reads_any(self, u: OxNode, bits: Iterable[str]) -> bool:
+        """Whether `u` depends on one of `bits` (one quantification, no traversal)."""
+        bits = list(bits)
+        return bool(bits) and self.exist(bits, u) != u
+
+    def count(self, u: OxNode, nvars: int) -> int:
+        return u.f.sat_count(nvars)
+
+    def pick_iter(self, u: OxNode, care_vars: Iterable[str]) -> Iterator[dict[str, bool]]:
+        """Every assignment to `care_vars` (and the bits of the cubes that cover them)."""
+        care = sorted(care_vars, key=self.level_of_var)
+        rest = u
+        while rest != self.false:
+            fixed = self._cube_dict(rest)
+            free = [b for b in care if b not in fixed]
+            for values in itertools.product((False, True), repeat=len(free)):
+                yield {**fixed, **dict(zip(free, values, strict=True))}
+            rest = rest & ~self.cube(fixed)
+
+    def pick(self, u: OxNode, care_vars: Iterable[str] | None = None) -> dict[str, bool] | None:
+        if u == self.false:
+            return None
+        fixed = self._cube_dict(u)
+        return {**{b: False for b in (care_vars or ()) if b not in fixed}, **fixed}
+
+    def _cube_dict(self, u: OxNode) -> dict[str, bool]:
+        cube = u.f.pick_cube()
+        return {self.names[v]: bool(x) for v, x in enumerate(cube or []) if x is not None}
+
+    # -------------------------------------------------------------- files
+    def dumps(self, roots: Mapping[str, OxNode]) -> str:
+        """`dd`'s JSON dump of `roots`: one line per node, CUDD's complement convention.
+
+        A node `k: [level, low, high]` is the function whose value at all-ones is true (CUDD's
+        regular node); `-k` is its complement. A file loads into either engine."""
+        lines: list[str] = []
+        memo: dict[BCDDFunction, tuple[int | str, bool]] = {}
+        t, f = self.m.true(), self.m.false()
+
+        def neg(tok: int | str) -> int | str:
+            return {'"T"': '"F"', '"F"': '"T"'}[tok] if isinstance(tok, str) else -tok
+
+        def visit(g: BCDDFunction) -> tuple[int | str, bool]:
+            if g == t:
+                return '"T"', True
+            if g == f:
+                return '"F"', False
+            hit = memo.get(g)
+            if hit is not None:
+                return hit
+            hi, lo = g.cofactors()
+            (ht, hv), (lt, _) = visit(hi), visit(lo)
+            k = len(lines) + 2
+            level = g.node_level()
+            if hv:
+                lines.append(f',\n"{k}": [{level}, {lt}, {ht}]')
+            else:
+                lines.append(f',\n"{k}": [{level}, {neg(lt)}, {neg(ht)}]')
+            memo[g], memo[~g] = ((k, True), (-k, False)) if hv else ((-k, False), (k, True))
+            return memo[g]
+
+        refs = {}
+        for name, r in roots.items():
+            tok, _ = visit(r.f)
+            refs[name] = {'"T"': 1, '"F"': -1}.get(tok, tok) if isinstance(tok, str) else tok
+        levels = {b: self.level_of_var(b) for b in self.names}
+        head = f'{{\n"level_of_var": {json.dumps(levels)},\n"roots": {json.dumps(refs)}'
+        return head + "".join(lines) + "\n}\n"
+
+    def node_rows(self, roots: Mapping[str, OxNode]
+                  ) -> tuple[list[str], list[int], list[int], list[int], dict[str, int]]:
+        """`Manager.node_table`'s rows of `roots` (bits, var, low, high, roots): row k is
+        `ite(bits[var], high, low)`, a reference `2 row + complemented`, 0 true and 1 false."""
+        bits: dict[str, int] = {}
+        var: list[int] = []
+        low: list[int] = []
+        high: list[int] = []
+        memo: dict[BCDDFunction, int] = {}
+        t, f = self.m.true(), self.m.false()
+
+        def ref(g: BCDDFunction) -> int:
+            if g == t:
+                return 0
+            if g == f:
+                return 1
+            hit = memo.get(g)
+            if hit is None:
+                other = memo.get(~g)
+                if other is not None:
+                    return other ^ 1
+                hi, lo = g.cofactors()
+                r_lo, r_hi = ref(lo), ref(hi)
+                var.append(bits.setdefault(self.var_at_level(g.node_level()), len(bits)))
+                low.append(r_lo)
+                high.append(r_hi)
+                hit = memo[g] = 2 * len(var)
+            return hit
+
+        named = {name: ref(r.f) for name, r in roots.items()}
+        return list(bits), var, low, high, named
+
+    def loads(self, text: str) -> dict[str, OxNode]:
+        """Roots from the text of a `dd` JSON dump (declares missing bits, in level order)."""
+        at_level: dict[int, str] = {}
+        nodes: dict[int, OxNode] = {}
+        roots: dict[str, int] = {}
+
+        def ref(tok: int | str) -> OxNode:
+            if tok in ("T", 1):
+                return self.true
+            if tok in ("F", -1):
+                return self.false
+            node = nodes[abs(int(tok))]
+            return ~node if int(tok) < 0 else node
+
+        for line in text.splitlines():
+            line = line.strip().rstrip(",")
+            if line in ("{", "}", ""):
+                continue
+            ((key, value),) = json.loads("{" + line + "}").items()
+            if key == "level_of_var":
+                at_level = {int(v): b for b, v in value.items()}
+                self.declare(*(at_level[lv] for lv in sorted(at_level)))
+            elif key == "roots":
+                roots = value
+            else:
+                level, low, high = value
+                nodes[int(key)] = self.ite(self.var(at_level[int(level)]), ref(high), ref(low))
+        if isinstance(roots, list):
+            roots = {str(i): r for i, r in enumerate(roots)}
+        return {name: ref(r) for name, r in roots.items()}
