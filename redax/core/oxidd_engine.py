@@ -18,14 +18,14 @@ equal functions), so that the rest of redax treats them as it treats `dd` functi
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import os
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from typing import Any
 
 import oxidd
-from oxidd.bcdd import BCDDFunction, BCDDManager
+from oxidd.bcdd import BCDDFunction, BCDDManager, BCDDSubstitution
 
 from redax.errors import BDDMemoryError, EngineError
 
@@ -55,6 +55,14 @@ def _physical_memory() -> int:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
         return 8 << 30
+
+
+def _children(g: BCDDFunction) -> tuple[int, BCDDFunction, BCDDFunction]:
+    """The level and the cofactors (high, low) of an inner node `g` (not a terminal)."""
+    level, children = g.node_level(), g.cofactors()
+    if level is None or children is None:
+        raise EngineError("a terminal oxidd node has no children")
+    return level, children[0], children[1]
 
 
 class OxNode:
@@ -119,7 +127,7 @@ class OxiddBDD:
         self.index: dict[str, int] = {}
         self._vars: dict[str, BCDDFunction] = {}
         self._cubes: dict[frozenset[str], BCDDFunction] = {}
-        self._subs: dict[tuple[tuple[str, str | bool], ...], Any] = {}
+        self._subs: dict[tuple[tuple[str, str | bool], ...], BCDDSubstitution] = {}
 
     # The manager keeps raw functions only: an `OxNode` it held would point back at it, and the
     # cycle would keep the whole node store alive until Python's cyclic collector ran.
@@ -231,9 +239,15 @@ class OxiddBDD:
         if cube is None:
             cube = self.m.true()
             for b in sorted(key, key=self.level_of_var, reverse=True):
-                cube = self.run(lambda c=cube, b=b: self._var_f(b) & c)
+                cube = self.run(functools.partial(self._conjoin_var, b, cube))
             self._cubes[key] = cube
         return cube
+
+    def _conjoin_var(self, bit: str, g: BCDDFunction) -> BCDDFunction:
+        return self._var_f(bit) & g
+
+    def _conjoin(self, lit: BCDDFunction, g: BCDDFunction) -> BCDDFunction:
+        return lit & g
 
     def exist(self, bits: Iterable[str], u: OxNode) -> OxNode:
         cube = self._cube_of(bits)
@@ -255,13 +269,15 @@ class OxiddBDD:
     def let(self, mapping: Mapping[str, str | bool | OxNode], u: OxNode) -> OxNode:
         """Substitute, simultaneously, a bit (renaming), a constant (cofactor) or a function
         (composition) for each bit of `mapping`."""
-        key = tuple(sorted(mapping.items(), key=lambda kv: kv[0]))
-        sub = self._subs.get(key) if all(isinstance(v, str | bool) for _, v in key) else None
+        items = sorted(mapping.items(), key=lambda kv: kv[0])
+        plain = tuple((a, v) for a, v in items if isinstance(v, str | bool))
+        cached = len(plain) == len(items)  # substitutions of functions are not kept
+        sub = self._subs.get(plain) if cached else None
         if sub is None:
             sub = BCDDFunction.make_substitution(
-                [(self._var_id(a), self._replacement(b)) for a, b in key])
-            if all(isinstance(v, str | bool) for _, v in key):
-                self._subs[key] = sub
+                [(self._var_id(a), self._replacement(b)) for a, b in items])
+            if cached:
+                self._subs[plain] = sub
         return OxNode(self.run(lambda: u.f.substitute(sub)), self)
 
     def _replacement(self, value: str | bool | OxNode) -> BCDDFunction:
@@ -275,7 +291,7 @@ class OxiddBDD:
         out = self.m.true()
         for b in sorted(assignment, key=self.level_of_var, reverse=True):
             lit = self._var_f(b) if assignment[b] else ~self._var_f(b)
-            out = self.run(lambda o=out, lit=lit: lit & o)
+            out = self.run(functools.partial(self._conjoin, lit, out))
         return OxNode(out, self)
 
     def support(self, u: OxNode) -> set[str]:
@@ -288,10 +304,10 @@ class OxiddBDD:
             if g in seen:
                 continue
             seen.add(g)
-            children = g.cofactors()
-            if children is not None:
-                levels.add(g.node_level())
-                stack.extend(children)
+            if g.cofactors() is not None:
+                level, hi, lo = _children(g)
+                levels.add(level)
+                stack.extend((hi, lo))
         return {self.var_at_level(lv) for lv in levels}
 
     def reads_any(self, u: OxNode, bits: Iterable[str]) -> bool:
@@ -344,10 +360,9 @@ class OxiddBDD:
             hit = memo.get(g)
             if hit is not None:
                 return hit
-            hi, lo = g.cofactors()
+            level, hi, lo = _children(g)
             (ht, hv), (lt, _) = visit(hi), visit(lo)
             k = len(lines) + 2
-            level = g.node_level()
             if hv:
                 lines.append(f',\n"{k}": [{level}, {lt}, {ht}]')
             else:
@@ -384,9 +399,9 @@ class OxiddBDD:
                 other = memo.get(~g)
                 if other is not None:
                     return other ^ 1
-                hi, lo = g.cofactors()
+                level, hi, lo = _children(g)
                 r_lo, r_hi = ref(lo), ref(hi)
-                var.append(bits.setdefault(self.var_at_level(g.node_level()), len(bits)))
+                var.append(bits.setdefault(self.var_at_level(level), len(bits)))
                 low.append(r_lo)
                 high.append(r_hi)
                 hit = memo[g] = 2 * len(var)
