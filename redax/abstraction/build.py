@@ -39,17 +39,18 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol, TypedDict, cast
 
 import numpy as np
 
 from redax.abstraction.merge import merge_table, merge_tree, table_fits
-from redax.abstraction.overapprox import OverApproximator
+from redax.abstraction.overapprox import OverApproximator, SystemShape
 from redax.abstraction.parallel import ExecutorChoice, run_tasks
 from redax.abstraction.samplers import Axis
 from redax.core.bdd import GroupLayout, Manager
 from redax.core.interface import NEXT, Interface
-from redax.core.spaces import DiscreteSet, EmbeddedGrid, Space
+from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+from redax.core.types import JSONObject
 from redax.errors import (
     NotRefinableError,
     SignatureMismatchError,
@@ -61,14 +62,8 @@ from redax.files.checkpoint import CheckpointLike, SamplingCheckpoint, task_key
 VarSpec = Space | tuple[Space, int]
 """A variable of an interface: a space with a fixed precision, or `(space, bits)`."""
 
-class System(Protocol):
+class System(SystemShape, Protocol):
     """What `abstract` needs of a simulator (`step` only for simulating over-approximators)."""
-
-    state_names: tuple[str, ...]
-    control_names: tuple[str, ...]
-    state_bounds: np.ndarray
-    control_bounds: np.ndarray
-    periodic: tuple[bool, ...]
 
     def step(self, states: np.ndarray, controls: np.ndarray, steps: int = 1) -> np.ndarray: ...
 
@@ -135,7 +130,7 @@ class Samples:
     out_lo: np.ndarray
     out_hi: np.ndarray
     ok: np.ndarray
-    meta: dict[str, Any] = field(default_factory=dict)
+    meta: JSONObject = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.ok)
@@ -168,6 +163,7 @@ def meeting_ranges(space: Space, bits: int, lo: np.ndarray, hi: np.ndarray,
     finite or leaves a bounded space. Periodic covers give cyclic ranges with 0 <= first < m."""
     if _is_points(space) or not hasattr(space, "period"):
         raise SpaceError(f"outputs must live on covers of an interval, not {space!r}")
+    space = cast("DynamicCover | FixedCover", space)  # a cover of an interval (checked above)
     m = space.ncells(bits)
     scale = m / space.period
     ok = np.isfinite(lo) & np.isfinite(hi) & (lo <= hi)
@@ -226,7 +222,8 @@ class Signature:
         `hidden_states`; its control inputs (points) in order, then its `hidden_controls`."""
         states = [a for a in spec.axes("inputs") if not _is_points(a.space)]
         names = [spec.source(a.name) for a in states]
-        bounds = [(a.space.lb, a.space.ub) for a in states]
+        covers = [cast("DynamicCover | FixedCover", a.space) for a in states]  # not points
+        bounds = [(c.lb, c.ub) for c in covers]
         periodic = [bool(a.space.periodic) for a in states]
         for a in spec.axes("outputs"):
             if spec.source(a.name) not in names and spec.source(a.name) not in spec.hidden_states:
@@ -239,14 +236,15 @@ class Signature:
             periodic.append(False)
         controls = [a for a in spec.axes("inputs") if _is_points(a.space)]
         cnames = [spec.source(a.name) for a in controls] + list(spec.hidden_controls)
-        cb = [(float(np.min(a.space.points)), float(np.max(a.space.points))) for a in controls]
+        grids = [cast("EmbeddedGrid | DiscreteSet", a.space) for a in controls]
+        cb = [(float(np.min(g.points)), float(np.max(g.points))) for g in grids]
         cb += [(float(min(v)), float(max(v))) for v in spec.hidden_controls.values() if len(v)]
         return Signature(tuple(names), tuple(cnames), np.array(bounds, dtype=float),
                          np.array(cb, dtype=float).reshape(-1, 2), tuple(periodic))
 
 
-def _system_of(spec: InterfaceSpec, system: System | None, overapprox: OverApproximator
-               ) -> System:
+def _system_of(spec: InterfaceSpec, system: SystemShape | None, overapprox: OverApproximator
+               ) -> SystemShape:
     """`system`, or without one the spec's `Signature` (refused for a simulating
     over-approximator)."""
     if system is not None:
@@ -257,7 +255,7 @@ def _system_of(spec: InterfaceSpec, system: System | None, overapprox: OverAppro
     return Signature.of(spec)
 
 
-def _resolve(spec: InterfaceSpec, system: System) -> SamplingPlan:
+def _resolve(spec: InterfaceSpec, system: SystemShape) -> SamplingPlan:
     """Check the spec against the system; where each variable's values come from."""
     states, controls = list(system.state_names), list(system.control_names)
     if int(spec.period) != spec.period or spec.period < 1:
@@ -314,7 +312,7 @@ def _hidden_controls(spec: InterfaceSpec, in_controls: list[Axis], controls: lis
     return hidden
 
 
-def _hidden_bounds(spec: InterfaceSpec, system: System) -> np.ndarray:
+def _hidden_bounds(spec: InterfaceSpec, system: SystemShape) -> np.ndarray:
     """The system's state bounds (d, 2), with the spec's hidden states' domains put in."""
     states = list(system.state_names)
     bounds = np.array(system.state_bounds, dtype=float)
@@ -350,7 +348,7 @@ def _control_rows(spec: InterfaceSpec, plan: SamplingPlan, axes: list[Axis], lo:
     return u, len(combos)
 
 
-def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi: np.ndarray,
+def _successor_task(shared: tuple[OverApproximator, SystemShape], lo: np.ndarray, hi: np.ndarray,
                     u: np.ndarray, period: int, seed: int, cols: list[int]
                     ) -> tuple[np.ndarray, np.ndarray]:
     overapprox, system = shared
@@ -358,7 +356,17 @@ def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi:
     return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
 
 
-def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
+class SampleOptions(TypedDict, total=False):
+    """The keyword options of `sample` (for functions that pass them on)."""
+
+    executor: ExecutorChoice
+    chunk_size: int | None
+    seed: int
+    progress: bool
+    checkpoint: CheckpointLike | SamplingCheckpoint | None
+
+
+def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
            overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
            chunk_size: int | None = None, seed: int = 0, progress: bool = False,
            checkpoint: CheckpointLike | SamplingCheckpoint | None = None) -> Samples:
@@ -417,7 +425,7 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
     for w, (a, _) in enumerate(plan.outs):
         out_lo[:, w], out_hi[:, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w], yhi[:, w])
         ok &= okw
-    meta = {"sampler": repr(sampler), "overapprox": overapprox.label,
+    meta: JSONObject = {"sampler": repr(sampler), "overapprox": overapprox.label,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
@@ -426,7 +434,7 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
 
 def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
                       progress: bool, checkpoint: CheckpointLike | SamplingCheckpoint | None
-                      ) -> list[tuple[np.ndarray, np.ndarray]]:
+                      ) -> list[tuple[np.ndarray, ...]]:
     """`run_tasks` of the successor tasks, skipping (and recording) those in `checkpoint`."""
     if checkpoint is None:
         return run_tasks(_successor_task, tasks, shared, executor, large=large,
@@ -517,7 +525,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     ins, outs = spec.axes("inputs"), spec.axes("outputs")
     arrays = (samples.in_lo, samples.in_hi, samples.out_lo, samples.out_hi)
     if np.all(samples.ok):
-        parts = arrays
+        parts: tuple[np.ndarray, ...] = arrays
     else:  # the rows of the samples with a successor box (take: 5x boolean indexing)
         keep = np.flatnonzero(samples.ok)
         parts = tuple(np.take(a, keep, axis=0) for a in arrays)
@@ -551,7 +559,7 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
     return iface
 
 
-def abstract(mgr: Manager, spec: InterfaceSpec, system: System | None, sampler: Sampler,
+def abstract(mgr: Manager, spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
              overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
              chunk_size: int | None = None, seed: int = 0, check: bool = True,
              method: str = "auto", progress: bool = False,

@@ -22,13 +22,40 @@ are returned unwrapped too (any representative; the output space wraps them).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
-from typing import Any, Protocol
+from collections.abc import Callable, Sequence
+from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from redax.core.interval import Interval
 from redax.errors import SpaceError
+
+
+class SystemShape(Protocol):
+    """The names, bounds and periodicity of a system: all that `abstract` and the
+    over-approximators that never simulate read of it (`redax.abstraction.build.Signature` is
+    one; a simulator, `redax.abstraction.build.System`, adds `step`)."""
+
+    @property
+    def state_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def control_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def state_bounds(self) -> np.ndarray: ...
+
+    @property
+    def control_bounds(self) -> np.ndarray: ...
+
+    @property
+    def periodic(self) -> tuple[bool, ...]: ...
+
+
+Disturbance = float | Sequence[float] | np.ndarray | Callable[[np.ndarray], np.ndarray]
+"""A disturbance bound w: a scalar, a (d,) vector, or a function of the (N, m) controls giving
+(N, d)."""
 
 
 class OverApproximator(Protocol):
@@ -37,11 +64,11 @@ class OverApproximator(Protocol):
     label: str
     sound: bool
 
-    def bounds(self, system: Any, lo: np.ndarray, hi: np.ndarray, u: np.ndarray, period: int,
-               seed: int) -> tuple[np.ndarray, np.ndarray]: ...
+    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int, seed: int) -> tuple[np.ndarray, np.ndarray]: ...
 
 
-def check_states(value: Any, n: int, d: int, system: Any, what: str) -> np.ndarray:
+def check_states(value: npt.ArrayLike, n: int, d: int, system: object, what: str) -> np.ndarray:
     """`value` as an (n, d) float array, or `SpaceError` naming the state that is NaN (or the
     shape that is wrong) in the output of `what`."""
     arr = np.asarray(value, dtype=float)
@@ -63,7 +90,7 @@ def _measured(lo: np.ndarray, hi: np.ndarray, z: np.ndarray | float
     return lo - z, hi + z
 
 
-def _check_error(name: str, value: Any) -> np.ndarray | float:
+def _check_error(name: str, value: float | Sequence[float] | np.ndarray) -> np.ndarray | float:
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise SpaceError(f"the {name} must be finite and >= 0, got {value}")
@@ -253,7 +280,8 @@ class GrowthBound:
 
     def __init__(self, f: Callable[[np.ndarray, np.ndarray], np.ndarray],
                  L: Callable[[np.ndarray], np.ndarray] | np.ndarray | None, tau: float,
-                 substeps: int = 4, *, disturbance: Any = 0.0,
+                 substeps: int = 4, *,
+                 disturbance: Disturbance = 0.0,
                  measurement: float | np.ndarray = 0.0,
                  radius: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
         if not tau > 0 or int(substeps) != substeps or substeps < 1:

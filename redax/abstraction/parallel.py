@@ -25,20 +25,42 @@ from __future__ import annotations
 
 import os
 import pickle
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Protocol, TypeAlias, TypeVar, cast
 
 from redax.errors import RedaxError
 
 if TYPE_CHECKING:  # imported where used: concurrent.futures pulls multiprocessing and logging
-    from concurrent.futures import Future, ProcessPoolExecutor
+    from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
-ExecutorChoice = Any
+R = TypeVar("R")
+"""What a task returns."""
+
+ExecutorChoice: TypeAlias = "Executor | LocalPool | DaskExecutor | RayExecutor | str | None"
 """An `Executor`, a `LocalPool`, a `DaskExecutor` / `RayExecutor`, or "serial" (in-process),
 "process" (a local pool, one worker per core), "auto" / None (a pool for large jobs,
 in-process otherwise)."""
+
+
+class DaskClient(Protocol):
+    """What `DaskExecutor` calls on its client (a `distributed.Client`)."""
+
+    def get_executor(self, *, pure: bool) -> Executor: ...
+
+    def scatter(self, data: object, *, broadcast: bool, hash: bool) -> object: ...
+
+    def scheduler_info(self, *, n_workers: int) -> Mapping[str, Mapping[str, object]]: ...
+
+    def close(self) -> object: ...
+
+
+class Closable(Protocol):
+    """A cluster (`distributed.LocalCluster`): what `DaskExecutor.close` shuts down."""
+
+    def close(self) -> object: ...
 
 KINDS = ("auto", "serial", "process", "thread", "dask", "ray")
 """The executor kinds `open_executor` knows."""
@@ -46,25 +68,25 @@ KINDS = ("auto", "serial", "process", "thread", "dask", "ray")
 POOL_RESTARTS = 3
 """How many times a local pool whose worker died is replaced before giving up."""
 
-_WORKER_SHARED: list[Any] = []
+_WORKER_SHARED: list[object] = []
 
 
-def _init_worker(shared: Any) -> None:
+def _init_worker(shared: object) -> None:
     _WORKER_SHARED[:] = [shared]
 
 
-def _call_in_worker(fn: Callable[..., Any], *args: Any) -> Any:
+def _call_in_worker(fn: Callable[..., R], *args: object) -> R:
     return fn(_WORKER_SHARED[0], *args)
 
 
-def _apply(fn: Callable[..., Any], *args: Any) -> Any:
+def _apply(fn: Callable[..., R], *args: object) -> R:
     return fn(*args)
 
 
-_WORKER_CACHE: dict[str, Any] = {}
+_WORKER_CACHE: dict[str, object] = {}
 
 
-def _call_cached(token: str, blob: bytes, fn: Callable[..., Any], *args: Any) -> Any:
+def _call_cached(token: str, blob: bytes, fn: Callable[..., R], *args: object) -> R:
     shared = _WORKER_CACHE.get(token)
     if shared is None:  # keep the latest shared object only
         _WORKER_CACHE.clear()
@@ -72,7 +94,7 @@ def _call_cached(token: str, blob: bytes, fn: Callable[..., Any], *args: Any) ->
     return fn(shared, *args)
 
 
-def _identity(obj: Any) -> tuple[int, ...]:
+def _identity(obj: object) -> tuple[int, ...]:
     return tuple(map(id, obj)) if isinstance(obj, tuple) else (id(obj),)
 
 
@@ -83,7 +105,7 @@ class LocalPool:
     def __init__(self, workers: int | None = None, persistent: bool = False) -> None:
         self.workers, self.persistent = workers, persistent
         self._pool: ProcessPoolExecutor | None = None
-        self._shared: dict[tuple[int, ...], tuple[Any, str, bytes]] = {}
+        self._shared: dict[tuple[int, ...], tuple[object, str, bytes]] = {}
 
     def __repr__(self) -> str:
         return f"LocalPool(workers={self.workers}, persistent={self.persistent})"
@@ -95,7 +117,7 @@ class LocalPool:
             self._pool = ProcessPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
         return self._pool
 
-    def token(self, shared: Any) -> tuple[str, bytes]:
+    def token(self, shared: object) -> tuple[str, bytes]:
         """A token and the pickle of `shared`, the same while the same objects are shared."""
         key = _identity(shared)
         if key not in self._shared:  # the objects are kept, so their ids are not reused
@@ -113,12 +135,12 @@ class DaskExecutor:
     """Tasks on a Dask cluster: `client` (a `distributed.Client`); `share` scatters an object
     to every worker once. `close` shuts down a cluster this object started."""
 
-    def __init__(self, client: Any, cluster: Any = None) -> None:
+    def __init__(self, client: DaskClient, cluster: Closable | None = None) -> None:
         self.client, self.cluster = client, cluster
         self._executor = client.get_executor(pure=False)
-        self._shared: dict[tuple[int, ...], tuple[Any, Any]] = {}
+        self._shared: dict[tuple[int, ...], tuple[object, object]] = {}
 
-    def share(self, obj: Any) -> Any:
+    def share(self, obj: object) -> object:
         """A future of `obj` on every worker, scattered once while the same objects are
         shared (the workers keep one deserialized copy, with its caches)."""
         key = _identity(obj)
@@ -126,7 +148,7 @@ class DaskExecutor:
             self._shared[key] = (obj, self.client.scatter(obj, broadcast=True, hash=False))
         return self._shared[key][1]
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+    def submit(self, fn: Callable[..., R], *args: object) -> Future[R]:
         return self._executor.submit(fn, *args)
 
     @property
@@ -143,7 +165,7 @@ class DaskExecutor:
 @dataclass(frozen=True)
 class _RayShared:
     token: str
-    ref: Any  # ray.ObjectRef of the pickle of the shared object
+    ref: object  # ray.ObjectRef of the pickle of the shared object
 
 
 class RayExecutor:
@@ -155,16 +177,16 @@ class RayExecutor:
         ray = _require("ray", "ray")
         self._ray = ray
         self._remote = ray.remote(max_retries=max_retries)(_apply)
-        self._shared: dict[tuple[int, ...], tuple[Any, _RayShared]] = {}
+        self._shared: dict[tuple[int, ...], tuple[object, _RayShared]] = {}
 
-    def share(self, obj: Any) -> _RayShared:
+    def share(self, obj: object) -> _RayShared:
         key = _identity(obj)
         if key not in self._shared:
             token = f"ray-{os.getpid()}-{len(self._shared)}-{key}"
             self._shared[key] = (obj, _RayShared(token, self._ray.put(pickle.dumps(obj))))
         return self._shared[key][1]
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+    def submit(self, fn: Callable[..., R], *args: object) -> Future[R]:
         if args and isinstance(args[0], _RayShared):
             h = args[0]
             return self._remote.remote(_call_cached, h.token, h.ref, fn, *args[1:]).future()
@@ -179,7 +201,7 @@ class RayExecutor:
         self._ray.shutdown()
 
 
-def _require(module: str, extra: str) -> Any:
+def _require(module: str, extra: str) -> ModuleType:
     import importlib
 
     try:
@@ -226,25 +248,25 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
                 del os.environ[added]
             os.environ.update(environ)
         client = distributed.Client(scheduler if cluster is None else cluster)
-        ex = DaskExecutor(client, cluster)
+        dask_ex = DaskExecutor(client, cluster)
         try:
-            yield ex
+            yield dask_ex
         finally:
-            ex.close()
+            dask_ex.close()
     elif kind == "ray":
         ray = _require("ray", "ray")
         ray.init(address=scheduler, num_cpus=None if scheduler else workers,
                  include_dashboard=False, ignore_reinit_error=True, log_to_driver=False)
-        ex = RayExecutor()
+        ray_ex = RayExecutor()
         try:
-            yield ex
+            yield ray_ex
         finally:
-            ex.close()
+            ray_ex.close()
     elif kind == "thread":
         from concurrent.futures import ThreadPoolExecutor
 
-        with ThreadPoolExecutor(workers or os.cpu_count() or 1) as pool:
-            yield pool
+        with ThreadPoolExecutor(workers or os.cpu_count() or 1) as threads:
+            yield threads
     elif kind == "process":
         pool = LocalPool(workers, persistent=True)
         try:
@@ -255,10 +277,10 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
         yield kind
 
 
-def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None,
+def run_tasks(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared: object = None,
               executor: ExecutorChoice = "serial", *, large: bool = False,
               progress: bool = False, desc: str = "sampling",
-              on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+              on_result: Callable[[int, R], None] | None = None) -> list[R]:
     """`[fn(shared, *t) for t in tasks]` on the chosen executor; `large` tells "auto" to use a
     local process pool (one worker per core). `on_result(i, r)` sees each result as it arrives
     (in completion order), e.g. to checkpoint finished tasks."""
@@ -276,9 +298,9 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(tasks), desc=desc, leave=False)
-    out: dict[int, Any] = {}
+    out: dict[int, R] = {}
 
-    def keep(i: int, r: Any) -> None:
+    def keep(i: int, r: R) -> None:
         out[i] = r
         if bar is not None:
             bar.update()
@@ -292,8 +314,10 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
         elif pool is not None:
             _run_pool(fn, tasks, shared, pool, keep, out)
         else:
-            handle = executor.share(shared) if hasattr(executor, "share") else shared
-            futures = {executor.submit(fn, handle, *t): i for i, t in enumerate(tasks)}
+            # not a local pool nor "serial": an object with `submit` (checked above)
+            remote = cast("Executor | DaskExecutor | RayExecutor", executor)
+            handle = remote.share(shared) if hasattr(remote, "share") else shared
+            futures = {remote.submit(fn, handle, *t): i for i, t in enumerate(tasks)}
             _collect(futures, keep)
     finally:
         if bar is not None:
@@ -301,8 +325,8 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
     return [out[i] for i in range(len(tasks))]
 
 
-def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any, pool: LocalPool,
-              keep: Callable[[int, Any], None], out: dict[int, Any]) -> None:
+def _run_pool(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared: object,
+              pool: LocalPool, keep: Callable[[int, R], None], out: dict[int, R]) -> None:
     """Local pool; a pool whose worker died is replaced and the unfinished tasks run again."""
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
@@ -333,7 +357,7 @@ def _run_pool(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any, pool:
                                  ) from exc
 
 
-def _collect(futures: dict[Future, int], keep: Callable[[int, Any], None]) -> None:
+def _collect(futures: dict[Future[R], int], keep: Callable[[int, R], None]) -> None:
     """Hand each result to `keep` as it completes; the first failure is raised."""
     from concurrent.futures import FIRST_COMPLETED, wait
 

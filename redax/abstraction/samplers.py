@@ -147,7 +147,10 @@ class RandomBoxes:
     def __init__(self, n: int, width: float | tuple[float, float] = 0.04, seed: int = 0) -> None:
         if int(n) != n or n < 1:
             raise SpaceError(f"RandomBoxes needs a positive number of boxes, got {n}")
-        wmin, wmax = (width, width) if np.isscalar(width) else tuple(width)
+        if isinstance(width, int | float | np.number):
+            wmin = wmax = float(width)
+        else:
+            wmin, wmax = (float(w) for w in width)
         if not 0 < wmin <= wmax <= 1:
             raise SpaceError(f"box widths must be fractions 0 < min <= max <= 1, got {width}")
         self.n, self.width, self.seed = int(n), (float(wmin), float(wmax)), int(seed)

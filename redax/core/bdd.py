@@ -24,8 +24,9 @@ import re
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, Self
 
+from redax.core.types import JSONObject
 from redax.errors import (
     BDDMemoryError,
     EngineError,
@@ -54,9 +55,27 @@ def _autoref() -> Any:
     return dd.autoref
 
 
-Node = Any
-"""A BDD node of the active backend (`dd.cudd.Function`, `dd.autoref.Function` or
-`redax.core.oxidd_engine.OxNode`)."""
+class Node(Protocol):
+    """A BDD node of the active backend (`dd.cudd.Function`, `dd.autoref.Function` or
+    `redax.core.oxidd_engine.OxNode`): what redax does with one, outside the manager, is
+    combine it with nodes of the same manager, compare it and hash it."""
+
+    def __and__(self, other: Self, /) -> Self: ...
+
+    def __or__(self, other: Self, /) -> Self: ...
+
+    def __invert__(self) -> Self: ...
+
+    def __eq__(self, other: object, /) -> bool: ...
+
+    def __ne__(self, other: object, /) -> bool: ...
+
+    def __hash__(self) -> int: ...
+
+    @property
+    def dag_size(self) -> int:
+        """Nodes of this BDD, the terminal included."""
+        ...
 
 ENGINES = ("cudd", "autoref", "oxidd")
 ENGINE_VARIABLE = "REDAX_BDD_ENGINE"
@@ -124,7 +143,7 @@ class GroupLayout:
     controls: set[str]
     reads: dict[str, int]
     explicit: bool
-    chosen: dict[str, Any] | None = None
+    chosen: JSONObject | None = None
 
 
 class Manager:
@@ -171,14 +190,16 @@ class Manager:
                 raise EngineError("the oxidd engine needs the optional extra: "
                                   "pip install 'redax[oxidd]'") from None
             self.threads = _default_threads() if threads is None else threads
-            self._bdd = OxiddBDD(threads=self.threads, max_memory=max_memory)
+            # The engine's own manager: an `OxiddBDD`, or dd's (untyped) `BDD`.
+            self._bdd: Any = OxiddBDD(threads=self.threads, max_memory=max_memory)
         else:
             self._bdd = _cudd().BDD() if backend == "cudd" else _autoref().BDD()
         self._bdd.configure(reordering=reordering)
         if max_memory is not None:
             self.set_max_memory(max_memory)
         self._nbits: dict[str, int] = {}
-        self._spaces: dict[str, Any] = {}
+        # the spaces (`redax.core.spaces`, which imports this module), compared by equality
+        self._spaces: dict[str, object] = {}
         self._partners: dict[str, tuple[str, ...]] = {}
         self.layout: GroupLayout | None = None
         """The groups `redax.abstraction.build.declare_by_sharing` declared (None before)."""
@@ -210,7 +231,7 @@ class Manager:
             _autoref().reorder(self._bdd, None if order is None else dict(order))
 
     # ------------------------------------------------------------------ variables
-    def register(self, name: str, space: Any) -> None:
+    def register(self, name: str, space: object) -> None:
         """Bind variable `name` to `space`; a name keeps one space for the manager's lifetime."""
         if not isinstance(name, str) or _NAME.match(name) is None or _BIT.match(name):
             raise SpaceError(
@@ -224,7 +245,7 @@ class Manager:
                 f"variable {name!r} is bound to {known!r} in this manager, not to {space!r}"
             )
 
-    def space(self, name: str) -> Any:
+    def space(self, name: str) -> object:
         """The space variable `name` was registered with."""
         try:
             return self._spaces[name]
@@ -234,7 +255,7 @@ class Manager:
             ) from None
 
     @property
-    def variables(self) -> dict[str, Any]:
+    def variables(self) -> dict[str, object]:
         """All registered variables and their spaces."""
         return dict(self._spaces)
 
@@ -273,11 +294,11 @@ class Manager:
                 for g, names in self.layout.groups.items()}
         return sorted(tops, key=tops.__getitem__)
 
-    def order_record(self) -> dict[str, Any]:
+    def order_record(self) -> JSONObject:
         """What a summary records of the variable order: the groups top first, whether the
         order was given, and the choice a game made between the default layouts (or None)."""
         lay = self.layout
-        return {"groups": self.group_order(), "given": bool(lay and lay.explicit),
+        return {"groups": [*self.group_order()], "given": bool(lay and lay.explicit),
                 "chosen_by_game": None if lay is None else lay.chosen}
 
     def declared_bits(self, name: str) -> int:
@@ -339,8 +360,9 @@ class Manager:
     def ite(self, c: Node, t: Node, e: Node) -> Node:
         return self._bdd.ite(c, t, e)
 
-    def let(self, mapping: Mapping[str, str], u: Node) -> Node:
-        """Rename bits (old bit name -> new bit name); targets must be declared."""
+    def let(self, mapping: Mapping[str, str | bool], u: Node) -> Node:
+        """Rename bits (old bit name -> new bit name; targets must be declared), or fix them
+        to constants (bit name -> True / False: a cofactor)."""
         mapping = {k: v for k, v in mapping.items() if k != v}
         return self._bdd.let(mapping, u) if mapping else u
 
@@ -414,7 +436,8 @@ class Manager:
         from dd import _copy
 
         buf = io.StringIO()
-        _copy._dump_json(dict(roots), buf, {})
+        functions: dict[str, Any] = dict(roots)  # dd Functions (dd types them as its `_Ref`)
+        _copy._dump_json(functions, buf, {})
         return buf.getvalue()
 
     def loads(self, text: str) -> dict[str, Node]:
@@ -423,7 +446,7 @@ class Manager:
             return self._bdd.loads(text)
         from dd import _copy
 
-        roots = _copy._load_json(io.StringIO(text), self._bdd, False, {})
+        roots: Any = _copy._load_json(io.StringIO(text), self._bdd, False, {})  # dd Functions
         if not isinstance(roots, dict):
             roots = {str(i): r for i, r in enumerate(roots)}
         return roots
@@ -437,7 +460,8 @@ class Manager:
         table = NodeTable([], [], [], [], {})
         bit_of: dict[str, int] = {}
 
-        def ref(u: Node) -> int:  # a plain recursion: depth is at most the number of bits
+        # u: a dd Function (untyped). A plain recursion: depth is at most the number of bits.
+        def ref(u: Any) -> int:
             if u == self._bdd.true:
                 return 0
             if u == self._bdd.false:

@@ -17,11 +17,12 @@ cells, so interfaces of different precisions over one manager mix freely.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from typing import Any, Self
+from typing import Self
 
 from redax.core import ops
 from redax.core.bdd import Manager, Node, bit_name
 from redax.core.spaces import Box, Space
+from redax.core.types import JSON, JSONObject
 from redax.errors import (
     NotASinkError,
     PrecisionError,
@@ -57,7 +58,7 @@ class Interface:
         outputs: Mapping[str, Space] | None = None,
         pred: Node | None = None,
         bits: Mapping[str, int] | None = None,
-        meta: Mapping[str, Any] | None = None,
+        meta: Mapping[str, JSON] | None = None,
     ) -> None:
         inputs = dict(inputs or {})
         outputs = dict(outputs or {})
@@ -97,12 +98,12 @@ class Interface:
         self.outputs = outputs
         self.prec = prec
         self.pred = pred & self.valid()
-        self.meta = dict(meta or {})
+        self.meta: JSONObject = dict(meta or {})
 
     @classmethod
     def from_checked(cls, mgr: Manager, inputs: Mapping[str, Space],
                      outputs: Mapping[str, Space], pred: Node, prec: Mapping[str, int],
-                     meta: Mapping[str, Any] | None = None) -> Self:
+                     meta: Mapping[str, JSON] | None = None) -> Self:
         """An interface from parts the caller has already checked, in O(1) BDD work.
 
         For results of operators on valid interfaces: the caller vouches that inputs and outputs

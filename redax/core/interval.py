@@ -10,12 +10,19 @@ not correctly rounded). Scalars and point arrays mix in as degenerate intervals.
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import EllipsisType
 
 import numpy as np
+import numpy.typing as npt
 
 from redax.errors import SpaceError
 
 ArrayLike = np.ndarray | float
+
+_Key = int | slice | EllipsisType | None | npt.NDArray[np.integer] | npt.NDArray[np.bool_]
+Index = _Key | tuple[_Key, ...]
+"""A numpy index: an integer, a slice, `...`, `None`, an integer or boolean array, or a tuple
+of them (`x[:, 0]`)."""
 _TRIG_PAD = 4 * np.finfo(float).eps
 
 
@@ -68,7 +75,7 @@ class Interval:
 
     __rmul__ = __mul__
 
-    def __getitem__(self, key: object) -> Interval:
+    def __getitem__(self, key: Index) -> Interval:
         """Select elements as numpy does, e.g. `x[:, 0]` is the first column of a batch."""
         return Interval(self.lo[key], self.hi[key])
 

@@ -90,7 +90,7 @@ class OrderProbe:
         self.done = True
         self.layout.chosen = {"order": list(self.candidates[keep]),
                       "candidates": [list(c) for c in self.candidates],
-                      "after_steps": self.steps, "nodes": sizes,
+                      "after_steps": self.steps, "nodes": [*sizes],
                       "reorder_cpu_seconds": round(time.process_time() - t, 6)}
 
     def _move(self, k: int) -> None:

@@ -8,10 +8,11 @@ returns an object of its operand's own class, built with `from_checked`.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from typing import Any, Protocol, Self
+from typing import Protocol, Self
 
 from redax.core.bdd import Manager, Node
 from redax.core.spaces import Space
+from redax.core.types import JSON, JSONObject
 
 
 class Relation(Protocol):
@@ -22,7 +23,7 @@ class Relation(Protocol):
     outputs: dict[str, Space]
     pred: Node
     prec: dict[str, int]
-    meta: dict[str, Any]
+    meta: JSONObject
 
     @property
     def vars(self) -> dict[str, Space]: ...
@@ -38,4 +39,4 @@ class Relation(Protocol):
     @classmethod
     def from_checked(cls, mgr: Manager, inputs: Mapping[str, Space],
                      outputs: Mapping[str, Space], pred: Node, prec: Mapping[str, int],
-                     meta: Mapping[str, Any] | None = None) -> Self: ...
+                     meta: Mapping[str, JSON] | None = None) -> Self: ...

@@ -124,7 +124,7 @@ class Space(ABC):
     def index_of_bits(self, bv: tuple[bool, ...] | list[bool]) -> int:
         """Index of the element named by a full-precision bit-vector."""
         n = len(bv)
-        idx = int(self._index_of_code(np.int64(from_bits(bv) if n else 0), n))
+        idx = int(self._index_of_code(np.asarray(from_bits(bv) if n else 0, dtype=np.int64), n))
         if idx >= self.ncells(n):
             raise OutOfDomainError(f"bit-vector {tuple(bv)} is an unused code of {self!r}")
         return idx
@@ -134,7 +134,7 @@ class Space(ABC):
         """The box (interval) named by a bit-vector."""
 
     @abstractmethod
-    def cell_bounds(self, idx: np.ndarray, nbits: int | None = None
+    def cell_bounds(self, idx: np.ndarray | int | np.integer, nbits: int | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper ends of the elements with indices `idx` (vectorized)."""
 
@@ -319,13 +319,15 @@ class _Interval(Space):
                ) -> list[tuple[int, int]]:
         """The cells of a box lb <= a <= b <= ub, within 0..m-1: inside it (`inner`), whose
         closed box meets it (`closed`), or holding one of its points (half-open cells)."""
-        last_b = int(self._last_face(np.float64(b), m))  # cells i <= last_b start at or below b
+        # cells i <= last_b start at or below b
+        last_b = int(self._last_face(np.asarray(b, dtype=np.float64), m))
         if inner:
             lo, hi = self._first_face(a, m), last_b - 1
         elif closed:
             lo, hi = max(self._first_face(a, m) - 1, 0), min(last_b, m - 1)
         else:
-            lo, hi = min(int(self._last_face(np.float64(a), m)), m - 1), min(last_b, m - 1)
+            lo, hi = min(int(self._last_face(np.asarray(a, dtype=np.float64), m)), m - 1), \
+                min(last_b, m - 1)
         if self.periodic and not inner:  # ub and lb are one point of the circle
             extra = [(0, 0)] if b == self.ub else []
             extra += [(m - 1, m - 1)] if closed and a == self.lb else []

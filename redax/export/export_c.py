@@ -18,8 +18,10 @@ that index, or one of the two negative codes. The float constants are hexadecima
 
 from __future__ import annotations
 
+import functools
 import os
 import re
+from typing import BinaryIO
 
 import numpy as np
 
@@ -172,6 +174,10 @@ def c_source(table: LookupTable, name: str) -> tuple[str, str]:
     return _HEADER.format(**fields), _SOURCE.format(**fields)
 
 
+def _write(data: bytes, fh: BinaryIO) -> None:
+    fh.write(data)
+
+
 def export_c(controller: MemorylessController, folder: str | os.PathLike,
              name: str = "redax_controller", max_cells: int = MAX_CELLS) -> tuple[str, str]:
     """Write `NAME.h` and `NAME.c` for a controller into `folder` (each atomically); their
@@ -179,5 +185,5 @@ def export_c(controller: MemorylessController, folder: str | os.PathLike,
     header, source = c_source(lookup_table(controller, max_cells), name)
     paths = (os.path.join(folder, f"{name}.h"), os.path.join(folder, f"{name}.c"))
     for path, data in zip(paths, (header.encode(), source.encode()), strict=True):
-        atomic_write(path, lambda fh, data=data: fh.write(data), suffix=".tmp")
+        atomic_write(path, functools.partial(_write, data), suffix=".tmp")
     return paths

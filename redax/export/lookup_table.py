@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,8 @@ def lookup_table(controller: MemorylessController, max_cells: int = MAX_CELLS) -
     level = controller.level_table(max_cells).reshape(-1)
     allowed = controller.allowed_table(max_cells).reshape(len(level), -1) & (level >= 0)[:, None]
     names = list(controller.controls)
-    spaces = list(controller.states.values())
+    spaces = [s for s in controller.states.values()
+              if isinstance(s, DynamicCover | FixedCover)]  # all of them (checked above)
     return LookupTable(
         states=list(controller.states), kind=[type(s).__name__ for s in spaces],
         lb=np.array([s.lb for s in spaces], dtype=float),
@@ -80,7 +82,8 @@ def export_npz(controller: MemorylessController, path: str | os.PathLike,
     """Write the lookup table of a controller to `path` atomically (a compressed `.npz`, its
     arrays named as the fields of `LookupTable`, plus `format` and `version`); return it."""
     table = lookup_table(controller, max_cells)
-    arrays = {k: np.asarray(v) for k, v in table.__dict__.items()}
+    # numpy's stubs type `savez_compressed`'s keywords as its own options (allow_pickle: bool)
+    arrays: dict[str, Any] = {k: np.asarray(v) for k, v in table.__dict__.items()}
     atomic_write(path, lambda fh: np.savez_compressed(
         fh, format=np.array(FORMAT), version=np.array(VERSION), **arrays), suffix=".npz")
     return table

@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from redax.core.dense import grid_table
 from redax.core.interface import Interface
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-def _pyplot() -> Any:
+
+def _pyplot() -> ModuleType:
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg") and not _has_display():
@@ -52,8 +57,8 @@ def _extent(z: Interface, var: str) -> tuple[float, float]:
 
 
 def plot_set(z: Interface, xvar: str, yvar: str, fixed: dict[str, float] | None = None,
-             ax: Any = None, color: str = "tab:blue", alpha: float = 0.6, label: str | None = None
-             ) -> Any:
+             ax: Axes | None = None, color: str = "tab:blue", alpha: float = 0.6,
+             label: str | None = None) -> Axes:
     """Draw the cells of a sink over (xvar, yvar); returns the axes."""
     plt = _pyplot()
     if ax is None:
@@ -70,7 +75,7 @@ def plot_set(z: Interface, xvar: str, yvar: str, fixed: dict[str, float] | None 
 
         handles = [h for h in getattr(ax, "_redax_handles", []) if h.get_label() != label]
         handles.append(Patch(color=color, alpha=alpha, label=label))
-        ax._redax_handles = handles
+        setattr(ax, "_redax_handles", handles)  # noqa: B010 - not an attribute of Axes
         ax.legend(handles=handles, loc="upper right", fontsize="small")
     ax.set_xlabel(xvar)
     ax.set_ylabel(yvar)
@@ -79,7 +84,7 @@ def plot_set(z: Interface, xvar: str, yvar: str, fixed: dict[str, float] | None 
 
 def plot_slices(z: Interface, xvar: str, yvar: str, slice_var: str, values: Sequence[float],
                 target: Interface | None = None, path: str | None = None,
-                fixed: dict[str, float] | None = None) -> Any:
+                fixed: dict[str, float] | None = None) -> Figure:
     """One panel per value of `slice_var`: the set (and the target) over (xvar, yvar), sliced
     at `fixed` values of further states (the others are projected); titles state the slice."""
     plt = _pyplot()
@@ -99,7 +104,8 @@ def plot_slices(z: Interface, xvar: str, yvar: str, slice_var: str, values: Sequ
 
 
 def plot_trajectories(trajectories: Sequence[np.ndarray], xdim: int = 0, ydim: int = 1,
-                      ax: Any = None, failures: Sequence[np.ndarray] = (), **kw: Any) -> Any:
+                      ax: Axes | None = None, failures: Sequence[np.ndarray] = (), **kw: object
+                      ) -> Axes:
     """Draw state trajectories (arrays of shape (T, d)) projected on two dimensions."""
     plt = _pyplot()
     if ax is None:
@@ -115,7 +121,7 @@ def plot_trajectories(trajectories: Sequence[np.ndarray], xdim: int = 0, ydim: i
 
 
 def plot_trace(states: Sequence[int], nodes: Sequence[int], path: str | None = None,
-               title: str = "") -> Any:
+               title: str = "") -> Figure:
     """Winning-set size (states) and BDD nodes per game iteration, on two axes."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -15,12 +15,13 @@ from __future__ import annotations
 import json
 import zlib
 from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
 from redax.core.bdd import NodeTable
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError
+from redax.files.json_fields import json_int, json_object, json_str, json_strings
 
 MAGIC = b"\x89redax\r\n"
 """The first 8 bytes of a binary redax file (not UTF-8, so no text tool takes it for JSON)."""
@@ -28,7 +29,7 @@ MAGIC = b"\x89redax\r\n"
 VERSION = 2
 
 
-def canonical(body: Mapping[str, Any]) -> bytes:
+def canonical(body: Mapping[str, JSON]) -> bytes:
     """The one serialization of a header that checksums are taken over."""
     return json.dumps(body, sort_keys=True, separators=(",", ":")).encode()
 
@@ -44,13 +45,14 @@ def _smallest(values: list[int]) -> np.dtype:
     return next(np.dtype(t) for t in ("<u1", "<u2", "<u4", "<u8") if top <= np.iinfo(t).max)
 
 
-def encode(header: Mapping[str, Any], table: NodeTable) -> bytes:
+def encode(header: Mapping[str, JSON], table: NodeTable) -> bytes:
     """The bytes of a file: `header` (JSON-able, without the table's fields) and `table`."""
     var_t, ref_t = _smallest(table.var), _smallest(table.low + table.high)
     columns = [np.asarray(table.var, dtype=var_t), np.asarray(table.low, dtype=ref_t),
                np.asarray(table.high, dtype=ref_t)]
     blob = zlib.compress(b"".join(c.tobytes() for c in columns), 6)
-    body = {**header, "format_version": VERSION, "bits": table.bits, "roots": table.roots,
+    body: JSONObject = {**header, "format_version": VERSION, "bits": [*table.bits],
+                        "roots": {**table.roots},
             "nodes": {"count": len(table.var), "var": var_t.str, "ref": ref_t.str,
                       "compression": "zlib", "bytes": len(blob)}}
     text = canonical(body)
@@ -58,7 +60,7 @@ def encode(header: Mapping[str, Any], table: NodeTable) -> bytes:
     return MAGIC + len(full).to_bytes(8, "little") + full + blob
 
 
-def decode(raw: bytes, path: str) -> tuple[dict[str, Any], bytes]:
+def decode(raw: bytes, path: str) -> tuple[JSONObject, bytes]:
     """The checked header of a binary file and its compressed nodes (`PersistError` naming
     `path` when the file is truncated or corrupt). A header of another version is returned
     unchecked, for the caller to refuse by its version."""
@@ -67,12 +69,12 @@ def decode(raw: bytes, path: str) -> tuple[dict[str, Any], bytes]:
         raise PersistError(f"{path!r} is not a complete redax file (truncated: its header "
                            f"needs {16 + size} bytes, the file has {len(raw)})")
     try:
-        doc = json.loads(raw[16:16 + size].decode("utf-8"))
+        doc: JSONObject = json.loads(raw[16:16 + size].decode("utf-8"))
         checksum, blob = doc.pop("checksum"), raw[16 + size:]
         if doc.get("format_version") != VERSION:
             return doc, blob
-        expected = int(doc["nodes"]["bytes"])
-    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        expected = json_int(json_object(doc["nodes"])["bytes"])
+    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, PersistError) as exc:
         raise PersistError(f"{path!r} is corrupt: its header is not a redax header") from exc
     if len(blob) != expected:
         raise PersistError(f"{path!r} is not a complete redax file (truncated or corrupt: "
@@ -82,12 +84,16 @@ def decode(raw: bytes, path: str) -> tuple[dict[str, Any], bytes]:
     return doc, blob
 
 
-def node_table(doc: Mapping[str, Any], blob: bytes) -> NodeTable:
+def node_table(doc: Mapping[str, JSON], blob: bytes) -> NodeTable:
     """The `NodeTable` of a checked header and its compressed nodes."""
-    nodes = doc["nodes"]
-    n, var_t, ref_t = int(nodes["count"]), np.dtype(nodes["var"]), np.dtype(nodes["ref"])
+    nodes = json_object(doc["nodes"], "nodes")
+    n, var_t, ref_t = (json_int(nodes["count"], "nodes.count"),
+                       np.dtype(json_str(nodes["var"], "nodes.var")),
+                       np.dtype(json_str(nodes["ref"], "nodes.ref")))
     data = zlib.decompress(blob)
     var = np.frombuffer(data, var_t, n)
     refs = np.frombuffer(data, ref_t, 2 * n, offset=n * var_t.itemsize)
-    return NodeTable(list(doc["bits"]), var.tolist(), refs[:n].tolist(), refs[n:].tolist(),
-                     {k: int(r) for k, r in doc["roots"].items()})
+    return NodeTable(json_strings(doc["bits"], "bits"), var.tolist(), refs[:n].tolist(),
+                     refs[n:].tolist(),
+                     {k: json_int(r, "a root")
+                      for k, r in json_object(doc["roots"], "roots").items()})

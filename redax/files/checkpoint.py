@@ -16,11 +16,13 @@ import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError
+from redax.files.json_fields import json_object
 from redax.files.persist import atomic_write, read_document
 
 GAME_KIND = "game-checkpoint"
@@ -43,7 +45,7 @@ class Checkpoint:
     seconds: float | None = None
     share: float | None = None
     final: bool = True
-    config: Mapping[str, Any] | None = None
+    config: Mapping[str, JSON] | None = None
 
     def __post_init__(self) -> None:
         if self.every is not None and self.every < 1:
@@ -68,6 +70,14 @@ CheckpointLike = Checkpoint | str | os.PathLike[str]
 """Where to save: a `Checkpoint`, or a path (saved every iteration)."""
 
 
+@overload
+def as_checkpoint(spec: CheckpointLike) -> Checkpoint: ...
+
+
+@overload
+def as_checkpoint(spec: None) -> None: ...
+
+
 def as_checkpoint(spec: CheckpointLike | None) -> Checkpoint | None:
     """A `Checkpoint` from a path (saved every iteration) or a `Checkpoint`."""
     if spec is None or isinstance(spec, Checkpoint):
@@ -75,9 +85,10 @@ def as_checkpoint(spec: CheckpointLike | None) -> Checkpoint | None:
     return Checkpoint(os.fspath(spec))
 
 
-def checkpoint_config(path: str | os.PathLike) -> dict[str, Any]:
+def checkpoint_config(path: str | os.PathLike) -> JSONObject:
     """The configuration recorded in a game checkpoint (checked, without loading its BDDs)."""
-    return dict(read_document(path, GAME_KIND).get("payload", {}).get("config") or {})
+    payload = json_object(read_document(path, GAME_KIND).get("payload", {}), "payload")
+    return dict(json_object(payload.get("config") or {}, "config"))
 
 
 # ------------------------------------------------------------------------------------ sampling
@@ -141,6 +152,8 @@ class SamplingCheckpoint:
         t0 = time.monotonic()
         arrays = {f"{k}.{j}": r for k, parts in self.results.items()
                   for j, r in enumerate(parts)}
-        atomic_write(self.checkpoint.path, lambda fh: np.savez(fh, **arrays), suffix=".npz")
+        # numpy's stubs type `savez`'s keywords as its own options (allow_pickle: bool)
+        named: dict[str, Any] = arrays
+        atomic_write(self.checkpoint.path, lambda fh: np.savez(fh, **named), suffix=".npz")
         self._last = time.monotonic()
         self._unsaved, self._cost = 0, self._last - t0

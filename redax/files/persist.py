@@ -20,19 +20,21 @@ import os
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO
+from typing import BinaryIO
 
 from redax.core.bdd import Manager, Node, split_bit
 from redax.core.interface import Interface
 from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError, SpaceError
 from redax.files.bundle_format import MAGIC, VERSION, canonical, decode, encode, node_table
+from redax.files.json_fields import json_ints, json_object, json_str, json_strings
 
 FORMAT = "redax"
 
 
 # ------------------------------------------------------------------------------------ spaces
-def space_to_dict(space: Space) -> dict[str, Any]:
+def space_to_dict(space: Space) -> JSONObject:
     """A JSON-able description of a space."""
     if isinstance(space, DynamicCover):
         return {"type": "DynamicCover", "lb": space.lb, "ub": space.ub, "periodic": space.periodic}
@@ -42,20 +44,21 @@ def space_to_dict(space: Space) -> dict[str, Any]:
     if isinstance(space, EmbeddedGrid):
         return {"type": "EmbeddedGrid", "num": space.num, "lb": space.lb, "ub": space.ub}
     if isinstance(space, DiscreteSet):
-        out: dict[str, Any] = {"type": "DiscreteSet", "n": space.n}
+        out: JSONObject = {"type": "DiscreteSet", "n": space.n}
         if space.values is not None:
             out["values"] = list(space.values)
         return out
     raise PersistError(f"cannot save a space of type {type(space).__name__}")
 
 
-def space_from_dict(d: Mapping[str, Any]) -> Space:
+def space_from_dict(d: Mapping[str, JSON]) -> Space:
     """Inverse of `space_to_dict`. A `DiscreteSet` saved without `values` (by earlier
     releases, or a plain one) loads without them: its controller inputs are indices."""
-    kinds = {"DynamicCover": DynamicCover, "FixedCover": FixedCover,
-             "EmbeddedGrid": EmbeddedGrid, "DiscreteSet": DiscreteSet}
+    kinds: dict[str, Callable[..., Space]] = {
+        "DynamicCover": DynamicCover, "FixedCover": FixedCover,
+        "EmbeddedGrid": EmbeddedGrid, "DiscreteSet": DiscreteSet}
     try:
-        cls = kinds[d["type"]]
+        cls = kinds[json_str(d["type"], "a space's type")]
         args = {k: v for k, v in d.items() if k != "type"}
         return cls(**args)
     except (KeyError, TypeError, SpaceError) as exc:
@@ -70,7 +73,7 @@ class Bundle:
     kind: str
     roots: dict[str, Node]
     variables: dict[str, Space]
-    payload: dict[str, Any] = field(default_factory=dict)
+    payload: JSONObject = field(default_factory=dict)
 
 
 TEMP_PREFIX = ".tmp-"
@@ -106,7 +109,7 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[str]:
     """Delete the temporary files in `folder` whose writing process is gone (killed before it
     could clean up); returns their paths."""
     folder = os.fspath(folder)
-    gone = []
+    gone: list[str] = []
     try:
         names = os.listdir(folder)
     except OSError:
@@ -145,23 +148,26 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle, version:
         raise PersistError(f"cannot write format version {version!r}: 1 or {VERSION}")
     support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
                      key=mgr.level_of)
-    body = {
+    body: JSONObject = {
         "format": FORMAT,
         "library_version": __version__,
         "kind": bundle.kind,
         "variables": {n: space_to_dict(s) for n, s in bundle.variables.items()},
-        "order": support,
+        "order": [*support],
         "payload": bundle.payload,
     }
     data = _json_file(mgr, bundle, body) if version == 1 else encode(
         body, mgr.node_table(bundle.roots))
-    atomic_write(path, lambda fh: fh.write(data), suffix=".redax")
+    def write(fh: BinaryIO) -> None:
+        fh.write(data)
+
+    atomic_write(path, write, suffix=".redax")
 
 
-def _json_file(mgr: Manager, bundle: Bundle, body: dict[str, Any]) -> bytes:
+def _json_file(mgr: Manager, bundle: Bundle, body: JSONObject) -> bytes:
     """The bytes of a version 1 file: one JSON document, dd's JSON dump inside."""
     # dd cannot load a JSON dump with a constant root: constants are saved by value
-    constants = {k: r == mgr.true for k, r in bundle.roots.items()
+    constants: JSONObject = {k: r == mgr.true for k, r in bundle.roots.items()
                  if r == mgr.true or r == mgr.false}
     roots = {k: r for k, r in bundle.roots.items() if k not in constants}
     body = {**body, "format_version": 1, "bdd": mgr.dumps(roots) if roots else ""}
@@ -174,13 +180,13 @@ def _json_file(mgr: Manager, bundle: Bundle, body: dict[str, Any]) -> bytes:
     return canon[:-1] + f',"checksum":"{checksum}"}}'.encode()
 
 
-def read_document(path: str | os.PathLike, kind: str | None = None) -> dict[str, Any]:
+def read_document(path: str | os.PathLike, kind: str | None = None) -> JSONObject:
     """The checked header of a redax file: format, version, checksum and `kind` (a version 1
     file's whole JSON document)."""
     return _read(path, kind)[0]
 
 
-def _read(path: str | os.PathLike, kind: str | None) -> tuple[dict[str, Any], bytes | None]:
+def _read(path: str | os.PathLike, kind: str | None) -> tuple[JSONObject, bytes | None]:
     """The checked header and, in a binary file, the compressed nodes (None in version 1)."""
     path = os.fspath(path)
     try:
@@ -204,7 +210,7 @@ def _read(path: str | os.PathLike, kind: str | None) -> tuple[dict[str, Any], by
     return doc, blob
 
 
-def _json_document(raw: bytes, path: str) -> dict[str, Any]:
+def _json_document(raw: bytes, path: str) -> JSONObject:
     """The checked JSON document of a version 1 file."""
     try:
         text = raw.decode("utf-8")
@@ -234,17 +240,18 @@ def read_bundle(path: str | os.PathLike, mgr: Manager | None = None, kind: str |
     path = os.fspath(path)
     doc, blob = _read(path, kind)
     mgr = Manager() if mgr is None else mgr
-    variables = {n: _with_known_values(mgr, n, space_from_dict(d))
-                 for n, d in doc["variables"].items()}
+    variables = {n: _with_known_values(mgr, n, space_from_dict(json_object(d, f"space {n!r}")))
+                 for n, d in json_object(doc["variables"], "variables").items()}
     for n, s in variables.items():
         mgr.register(n, s)
-    _declare_in_order(mgr, doc["order"])
+    _declare_in_order(mgr, json_strings(doc["order"], "the bit order"))
     try:
         roots = _json_roots(mgr, doc) if blob is None else mgr.from_node_table(
             node_table(doc, blob))
     except Exception as exc:  # noqa: BLE001 - dd and zlib raise several types on bad input
         raise PersistError(f"{path!r}: the embedded BDD could not be loaded ({exc})") from exc
-    return mgr, Bundle(doc["kind"], roots, variables, doc.get("payload", {}))
+    return mgr, Bundle(json_str(doc["kind"], "kind"), roots, variables,
+                       json_object(doc.get("payload", {}), "payload"))
 
 
 def _with_known_values(mgr: Manager, name: str, space: Space) -> Space:
@@ -258,9 +265,10 @@ def _with_known_values(mgr: Manager, name: str, space: Space) -> Space:
     return space
 
 
-def _json_roots(mgr: Manager, doc: Mapping[str, Any]) -> dict[str, Node]:
+def _json_roots(mgr: Manager, doc: Mapping[str, JSON]) -> dict[str, Node]:
     """The roots of a version 1 document: constants by value, the others in dd's JSON dump."""
-    roots = {k: mgr.true if v else mgr.false for k, v in doc.get("constants", {}).items()}
+    roots = {k: mgr.true if v else mgr.false
+             for k, v in json_object(doc.get("constants", {}), "constants").items()}
     if doc["bdd"]:
         roots.update(mgr.loads(str(doc["bdd"])))
     return roots
@@ -274,12 +282,12 @@ def _declare_in_order(mgr: Manager, order: list[str]) -> None:
 
 
 # ------------------------------------------------------------------------------------ interfaces
-def save_interface(path: str | os.PathLike, f: Interface, **extra: Any) -> None:
+def save_interface(path: str | os.PathLike, f: Interface, **extra: object) -> None:
     """Save one interface (with its `meta` and any `extra` metadata)."""
-    payload = {
-        "inputs": list(f.inputs),
-        "outputs": list(f.outputs),
-        "prec": f.prec,
+    payload: JSONObject = {
+        "inputs": [*f.inputs],
+        "outputs": [*f.outputs],
+        "prec": {**f.prec},
         "meta": jsonable(f.meta),
         "extra": jsonable(extra),
     }
@@ -291,17 +299,20 @@ def load_interface(path: str | os.PathLike, mgr: Manager | None = None) -> Inter
     mgr, b = read_bundle(path, mgr, kind="interface")
     p = b.payload
     try:
-        ins = {n: b.variables[n] for n in p["inputs"]}
-        outs = {n: b.variables[n] for n in p["outputs"]}
-        return Interface(mgr, ins, outs, b.roots["pred"], bits=p["prec"], meta=p.get("meta"))
+        ins = {n: b.variables[n] for n in json_strings(p["inputs"], "inputs")}
+        outs = {n: b.variables[n] for n in json_strings(p["outputs"], "outputs")}
+        meta = p.get("meta")
+        return Interface(mgr, ins, outs, b.roots["pred"], bits=json_ints(p["prec"], "prec"),
+                         meta=None if meta is None else json_object(meta, "meta"))
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the interface field {exc}") from exc
 
 
-def jsonable(obj: Any) -> Any:
+def jsonable(obj: object) -> JSON:
     """Metadata as plain JSON values (numbers, strings, lists, dicts); others as their repr."""
     try:
-        return json.loads(json.dumps(obj))
+        plain: JSON = json.loads(json.dumps(obj))
+        return plain
     except TypeError:
         if isinstance(obj, Mapping):
             return {str(k): jsonable(v) for k, v in obj.items()}

@@ -84,6 +84,11 @@ def dubins_specs(bits: int = 7) -> list[InterfaceSpec]:
     return list(dubins_problem(bits).specs.values())
 
 
+def _pair(bounds: Sequence[float]) -> tuple[float, float]:
+    lo, hi = bounds
+    return lo, hi
+
+
 def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]] = (),
                    target: Sequence[Sequence[float]] = ((-0.4, 0.4), (-0.4, 0.4)),
                    mgr: Manager | None = None) -> Problem:
@@ -91,8 +96,8 @@ def dubins_problem(bits: int = 7, obstacles: Sequence[Sequence[Sequence[float]]]
     `obstacles` ((px, py) boxes), with `bits` bits per state; the environment is made with
     `physical_actions=True`, so an action is the control (v, omega) itself."""
     states, controls, components = dubins_declarations(bits)
-    objective = Reach(target={"px": tuple(target[0]), "py": tuple(target[1])},
-                      avoid=[{"px": tuple(ob[0]), "py": tuple(ob[1])} for ob in obstacles])
+    objective = Reach(target={"px": _pair(target[0]), "py": _pair(target[1])},
+                      avoid=[{"px": _pair(ob[0]), "py": _pair(ob[1])} for ob in obstacles])
     return build_problem(
         states, controls, objective, components=components, name="dubins", mgr=mgr,
         action_of=dubins_action, env_id="redax/Dubins-v0",

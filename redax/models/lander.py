@@ -95,7 +95,11 @@ LANDER_PRESETS: dict[str, LanderPreset] = {
 }
 
 
-def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
+PowersToAction = Callable[[np.ndarray | float, np.ndarray | float], np.ndarray]
+"""The paper's engine powers (main, side; arrays or numbers) -> environment actions."""
+
+
+def lander_problem(to_action: PowersToAction,
                    preset: str = "small", period: int | None = None,
                    target: Mapping[str, tuple[float, float]] | None = None,
                    mgr: Manager | None = None,
@@ -119,7 +123,8 @@ def lander_problem(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray],
     if isinstance(period, bool) or not isinstance(period, int) or period < 1:
         raise SynthesisError(f"period must be a positive number of frames, got {period!r}")
     if set(bits or {}) - set(STATES):
-        raise SynthesisError(f"unknown lander states {sorted(set(bits) - set(STATES))} in bits; "
+        raise SynthesisError(f"unknown lander states {sorted(set(bits or {}) - set(STATES))} in "
+                             "bits; "
                              f"the states are {list(STATES)}")
     b = {**pre.bits, **(bits or {})}
     bounds = landing_region(region)
@@ -184,7 +189,7 @@ def lander_model(region: Mapping[str, tuple[float, float]] | None = None) -> Lan
     return LanderModel(np.array([bounds[n] for n in STATES]))
 
 
-def lander_action(to_action: Callable[[np.ndarray, np.ndarray], np.ndarray]
+def lander_action(to_action: PowersToAction
                   ) -> Callable[[Mapping[str, float]], np.ndarray]:
     """Lander controls `{u1: main power (one of LANDER_U1), u2: side power}` -> env action, via
     `to_action` (`envs.paper_to_action`)."""

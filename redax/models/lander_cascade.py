@@ -45,7 +45,6 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -389,8 +388,10 @@ def synthesize_lander_cascade(*, mgr: Manager | None = None, steps: int | None =
                 for n in ("F_px", "F_vx", "F_vy")}
         outer = touchdown(problem, end, hull)
     with clock("synthesis"):
+        safe = problem.safe()
+        assert safe is not None  # the descent problem gives a safe box
         game = ReachAvoidGame(predecessor(problem, outer), problem.target(),
-                              problem.safe()).run(steps=steps, progress=progress,
+                              safe).run(steps=steps, progress=progress,
                                                   callback=callback)
     return LanderCascade(inner, problem, outer, game, seconds)
 
@@ -409,7 +410,7 @@ class _Clock:
         self.seconds[stage + "_cpu"] = time.process_time() - cpu
 
 
-def flight_action(outer: Mapping[str, Any], inner: Mapping[str, Any]) -> np.ndarray:
+def flight_action(outer: Mapping[str, float], inner: Mapping[str, float]) -> np.ndarray:
     """The environment action of the outer input `{u1: main power (one of LANDER_U1), rn}`
     and the inner input `{s: side power}`."""
     return powers_to_action(float(outer["u1"]), float(inner["s"]))

@@ -32,11 +32,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Unpack
 
 import numpy as np
 
-from redax.abstraction.build import InterfaceSpec, build, declare_by_sharing, sample
+from redax.abstraction.build import (
+    InterfaceSpec,
+    SampleOptions,
+    Sampler,
+    build,
+    declare_by_sharing,
+    sample,
+)
 from redax.abstraction.grids import grid_cover
 from redax.abstraction.overapprox import GrowthBound
 from redax.abstraction.samplers import Exhaustive
@@ -44,6 +51,7 @@ from redax.core.bdd import Manager
 from redax.core.interface import Interface
 from redax.core.spaces import EmbeddedGrid, FixedCover
 from redax.core.timing import timed
+from redax.files.json_fields import json_int
 from redax.synthesis.games import GameResult, SafetyGame
 from redax.synthesis.predecessors import ControlPre
 
@@ -121,8 +129,9 @@ def dcdc_specs(mgr: Manager, order: Sequence[str] | None = None, *, eta: float =
 def dcdc_safe(mgr: Manager, spec: InterfaceSpec, lb: Sequence[float] = DCDC_LB,
               ub: Sequence[float] = DCDC_UB) -> Interface:
     """The safe set: the cells whose closed box lies inside `[lb, ub]`."""
-    spaces = {x: spec.inputs[x][0] for x in DCDC_STATES}
-    bits = {x: spec.inputs[x][1] for x in DCDC_STATES}
+    axes = {a.name: a for a in spec.axes("inputs")}
+    spaces = {x: axes[x].space for x in DCDC_STATES}
+    bits = {x: axes[x].bits for x in DCDC_STATES}
     box = {x: (lo, hi) for x, lo, hi in zip(DCDC_STATES, lb, ub, strict=True)}
     return Interface.box_sink(mgr, spaces, box, bits, inner=True, clip=True)
 
@@ -144,8 +153,8 @@ class DcdcRun:
 
 
 def run_dcdc(mgr: Manager | None = None, *, eta: float = DCDC_ETA,
-             order: Sequence[str] | None = None, sampler: Any = None,
-             substeps: int = DCDC_SUBSTEPS, **sampling: Any) -> DcdcRun:
+             order: Sequence[str] | None = None, sampler: Sampler | None = None,
+             substeps: int = DCDC_SUBSTEPS, **sampling: Unpack[SampleOptions]) -> DcdcRun:
     """Abstract the converter on the grid of spacing `eta` (every cell and mode by default,
     `sampler` otherwise) and solve the safety game of staying in the cells inside the box.
     `sampling`: more options of `redax.abstraction.build.sample` (e.g. `executor`, `chunk_size`)."""
@@ -160,5 +169,6 @@ def run_dcdc(mgr: Manager | None = None, *, eta: float = DCDC_ETA,
     states = [(x, x + "_next") for x in DCDC_STATES]
     game = timed(seconds, "synthesis", lambda: SafetyGame(
         ControlPre(f, states, ["u"]), dcdc_safe(mgr, spec)).run(progress=False))
-    return DcdcRun(f, game, game.winning.count(), game.steps, int(f.meta["transitions"]),
-                   int(samples.meta["blocked_samples"]), seconds)
+    return DcdcRun(f, game, game.winning.count(), game.steps,
+                   json_int(f.meta["transitions"], "transitions"),
+                   json_int(samples.meta["blocked_samples"], "blocked_samples"), seconds)

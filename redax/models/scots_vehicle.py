@@ -189,6 +189,7 @@ def solve_vehicle(mgr: Manager | None = None, order: Sequence[str] | None = None
 
     def synthesis() -> tuple[GameResult, Interface]:
         target, safe = problem.target(), problem.safe()
+        assert safe is not None  # vehicle_problem avoids the obstacles
         pre = DecompCPre(list(comps.values()), problem.state_pairs, list(problem.controls))
         return ReachAvoidGame(pre, target, safe).run(steps=steps, progress=progress), target
 

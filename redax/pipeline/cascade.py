@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from redax.core.bdd import Node
 from redax.core.interface import Interface
@@ -32,7 +31,7 @@ from redax.errors import SynthesisError
 from redax.pipeline.problem import Problem
 from redax.pipeline.stages import predecessor
 from redax.synthesis.controller import MemorylessController, with_stay
-from redax.synthesis.games import ReachAvoidGame, SafetyGame
+from redax.synthesis.games import GameResult, ReachAvoidGame, SafetyGame
 from redax.synthesis.reachability import Box, cell_box, forward_reach, least_cost_rule
 
 INIT = "init"
@@ -85,9 +84,16 @@ def switch_region(a: Box, b: Box, slack: Mapping[str, float], limits: Box) -> Bo
     return out
 
 
+def _controller(game: GameResult) -> MemorylessController:
+    """The game's controller (`SynthesisError` when it made none: the BDD memory cap)."""
+    if game.controller is None:
+        raise SynthesisError(f"no controller: {game.reason or 'the game made none'}")
+    return game.controller
+
+
 def inner_loop(problem: Problem, components: Mapping[str, Interface],
                references: Mapping[str, Box], period: int, *,
-               cost: Callable[[Mapping[str, Any]], float],
+               cost: Callable[[Mapping[str, float]], float],
                initial: Box | None = None, slack: Mapping[str, float] | None = None,
                limits: Box | None = None, progress: bool = False) -> InnerLoop:
     """Synthesize the inner loop of a cascade (module docstring) for outer steps of `period`
@@ -117,7 +123,7 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
             raise SynthesisError(f"the tube of reference {name!r} ({tube}) has no invariant: no "
                                  "cell of it can be kept inside (widen the tube or refine the "
                                  "grid)")
-        stays[name], invariants[name] = game.controller, game.winning.pred
+        stays[name], invariants[name] = _controller(game), game.winning.pred
 
     def flown(source: str, start: Node, target: str, ctrl: MemorylessController) -> Step:
         rule = least_cost_rule(ctrl, cost)
@@ -146,7 +152,7 @@ def inner_loop(problem: Problem, components: Mapping[str, Interface],
             game = ReachAvoidGame(pre, Interface.sink(problem.mgr, problem.states,
                                                       invariants[target], problem.bits),
                                   region).run(progress=progress)
-            ctrl = with_stay(game.controller, stays[target])
+            ctrl = with_stay(_controller(game), stays[target])
             won = game.winning.pred
             if (start & ~won) != problem.mgr.false:
                 if source == INIT:

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Any
 
 from redax.core.bdd import Manager
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError
+from redax.files.json_fields import json_float, json_int, json_list, json_object
 from redax.files.persist import Bundle, jsonable, read_bundle, write_bundle
 from redax.pipeline.cascade import INIT, InnerLoop
 from redax.synthesis.controller import MemorylessController
@@ -34,11 +35,11 @@ class SavedCascade:
     period: int
     start_box: dict[str, tuple[float, float]]
     frames: dict[tuple[str, str], int]
-    extra: dict[str, Any]
+    extra: JSONObject
 
 
 def save_cascade(path: str | os.PathLike, outer: MemorylessController, inner: InnerLoop,
-                 **extra: Any) -> None:
+                 **extra: object) -> None:
     """Write the outer controller and the inner loop (same manager) to one file."""
     if inner.initial is None:
         raise PersistError("a saved cascade needs the inner loop's initial box")
@@ -57,7 +58,14 @@ def save_cascade(path: str | os.PathLike, outer: MemorylessController, inner: In
     payload = {"outer": outer_payload, "steps": steps, "references": list(inner.references),
                "initial": INIT, "period": inner.period, "start_box": dict(inner.initial),
                "extra": jsonable(extra)}
-    write_bundle(path, outer.mgr, Bundle(KIND, roots, variables, jsonable(payload)))
+    write_bundle(path, outer.mgr, Bundle(KIND, roots, variables,
+                                         json_object(jsonable(payload), "payload")))
+
+
+def _interval(value: JSON) -> tuple[float, float]:
+    """A saved `[lo, hi]`."""
+    lo, hi = json_list(value, "an interval")
+    return json_float(lo, "a bound"), json_float(hi, "a bound")
 
 
 def load_cascade(path: str | os.PathLike, mgr: Manager | None = None) -> SavedCascade:
@@ -65,15 +73,18 @@ def load_cascade(path: str | os.PathLike, mgr: Manager | None = None) -> SavedCa
     mgr, b = read_bundle(path, mgr, kind=KIND)
     p = b.payload
     try:
-        outer = controller_from(mgr, b, p["outer"], "outer/")
+        outer = controller_from(mgr, b, json_object(p["outer"], "outer"), "outer/")
         inner, frames = {}, {}
-        for i, s in enumerate(p["steps"]):
+        for i, saved in enumerate(json_list(p["steps"], "steps")):
+            s = json_object(saved, "a step")
             key = (str(s["source"]), str(s["target"]))
-            inner[key] = controller_from(mgr, b, s["controller"], f"inner/{i}/")
-            frames[key] = int(s["frames"])
-        box = {x: (float(lo), float(hi)) for x, (lo, hi) in p["start_box"].items()}
-        return SavedCascade(outer, inner, [str(r) for r in p["references"]], str(p["initial"]),
-                            int(p["period"]), box, frames, dict(p.get("extra", {})))
+            inner[key] = controller_from(mgr, b, json_object(s["controller"], "a controller"),
+                                         f"inner/{i}/")
+            frames[key] = json_int(s["frames"], "frames")
+        box = {x: _interval(v) for x, v in json_object(p["start_box"], "start_box").items()}
+        refs = [str(r) for r in json_list(p["references"], "references")]
+        return SavedCascade(outer, inner, refs, str(p["initial"]), json_int(p["period"], "period"),
+                            box, frames, dict(json_object(p.get("extra", {}), "extra")))
     except (KeyError, TypeError, ValueError) as exc:
         raise PersistError(f"{os.fspath(path)!r} is not a complete cascade file: {exc!r}"
                            ) from exc

@@ -11,9 +11,11 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import cast
 
-from redax.abstraction.build import abstract, declare_by_sharing
+from redax.abstraction.build import Sampler, abstract, declare_by_sharing
+from redax.abstraction.overapprox import OverApproximator, SystemShape
+from redax.abstraction.parallel import ExecutorChoice
 from redax.core.bdd import Manager
 from redax.core.interface import Interface
 from redax.core.ops import compose
@@ -21,15 +23,16 @@ from redax.errors import SynthesisError
 from redax.files.checkpoint import CheckpointLike, SamplingCheckpoint
 from redax.pipeline.problem import Problem
 from redax.synthesis.coarsening import CoarseningPre, greedy_quantization
-from redax.synthesis.game_checkpoint import ResumeLike, load_game_checkpoint
+from redax.synthesis.game_checkpoint import GameCheckpoint, ResumeLike, load_game_checkpoint
 from redax.synthesis.games import GameResult, IterationRecord, ReachAvoidGame, ReachGame
 from redax.synthesis.predecessors import ControlPre, DecompCPre, Predecessor
 
 
-def abstract_problem(problem: Problem, system: Any, sampler: Any, overapprox: Any, *,
-                     executor: Any = "auto", seed: int = 0, check: bool = True,
-                     progress: bool = False, chunk_size: int | None = None,
-                     checkpoint: CheckpointLike | None = None) -> dict[str, Interface]:
+def abstract_problem(problem: Problem, system: SystemShape | None, sampler: Sampler,
+                     overapprox: OverApproximator, *, executor: ExecutorChoice = "auto",
+                     seed: int = 0, check: bool = True, progress: bool = False,
+                     chunk_size: int | None = None, checkpoint: CheckpointLike | None = None
+                     ) -> dict[str, Interface]:
     """Sample `system` into one interface per component spec of `problem`; `checkpoint` (a
     path or `redax.files.checkpoint.Checkpoint`) keeps the finished sampling tasks of all of them in
     one file, and a rerun samples only what it lacks."""
@@ -78,9 +81,10 @@ class NodeBudget:
     def exceeded(self, z: Interface) -> bool:
         if z.nodes > self.value:
             return True
-        cap = getattr(self.mgr, "max_memory", None)
-        return (self.memory_fraction is not None and cap is not None
-                and self.mgr.memory_in_use() > self.memory_fraction * cap)
+        mgr = self.mgr
+        cap = getattr(mgr, "max_memory", None)
+        return (self.memory_fraction is not None and cap is not None and mgr is not None
+                and mgr.memory_in_use() > self.memory_fraction * cap)
 
 
 def node_schedule(start: int, stop: int, steps: int) -> list[int]:
@@ -108,7 +112,8 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
     """
     done = 0
     if resume is not None:
-        resume = load_game_checkpoint(resume, problem.mgr)
+        if not isinstance(resume, GameCheckpoint):
+            resume = load_game_checkpoint(resume, problem.mgr)
         done = len(resume.trace)
     budget = NodeBudget(budgets[min(done, len(budgets) - 1)] if budgets else
                         (max_nodes or 100_000), problem.mgr, memory_fraction)
@@ -118,9 +123,10 @@ def synthesize(problem: Problem, components: Mapping[str, Interface], *,
     hook = callback
     if budgets and mode == "coarsening":
         plan = list(budgets)
+        coarse = cast(CoarseningPre, pre)  # the coarsening mode's predecessor
 
         def hook(record: IterationRecord) -> None:
-            pre.max_nodes = budget.value = plan[min(record.step, len(plan) - 1)]
+            coarse.max_nodes = budget.value = plan[min(record.step, len(plan) - 1)]
             if callback is not None:
                 callback(record)
 

@@ -25,17 +25,25 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeAlias, TypedDict, Unpack
 
 import numpy as np
 
-from redax.abstraction.build import InterfaceSpec, Signature
+from redax.abstraction.build import InterfaceSpec, Sampler, Signature, System
 from redax.abstraction.grids import grid_cover
-from redax.abstraction.overapprox import Empirical, GrowthBound, SoundBox
+from redax.abstraction.overapprox import (
+    Disturbance,
+    Empirical,
+    GrowthBound,
+    OverApproximator,
+    SoundBox,
+)
+from redax.abstraction.parallel import ExecutorChoice
 from redax.abstraction.samplers import Exhaustive
 from redax.core.bdd import Manager
 from redax.core.interface import Interface
-from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, Space
+from redax.core.interval import Interval
+from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCover, Space
 from redax.core.timing import timed
 from redax.errors import SpaceError, SynthesisError, UnknownVariableError
 from redax.pipeline.problem import NEXT, Problem, declare_by_sharing
@@ -69,11 +77,12 @@ class State:
             raise SpaceError(f"state {self.name!r}: bits must be a whole number in 1..62, "
                              f"got {self.bits}")
 
-    def cover(self) -> tuple[Space, int]:
+    def cover(self) -> tuple[DynamicCover | FixedCover, int]:
         """The state's space and precision."""
         if self.eta is not None:
             space = grid_cover(self.lb, self.ub, self.eta, self.periodic, self.name, self.strict)
             return space, space.num_bits
+        assert self.bits is not None  # exactly one of bits and eta (checked at construction)
         return DynamicCover(float(self.lb), float(self.ub), self.periodic), int(self.bits)
 
 
@@ -103,7 +112,7 @@ class Control:
                              f"[{lb}, {ub}] with num = {num}")
         return Control(name, tuple(np.linspace(lb, ub, int(num))))
 
-    def space(self) -> Space:
+    def space(self) -> EmbeddedGrid | DiscreteSet:
         v = np.array(self.values)
         even = len(v) == 1 or np.allclose(np.diff(v), (v[-1] - v[0]) / (len(v) - 1),
                                           rtol=1e-12, atol=0.0)
@@ -111,7 +120,7 @@ class Control:
             return EmbeddedGrid(len(v), float(v[0]), float(v[-1]))
         return DiscreteSet(len(v), self.values)
 
-    def value(self, points: np.ndarray) -> np.ndarray:
+    def value(self, points: np.ndarray | float) -> np.ndarray:
         """The declared values of points of `space()` (grid points or indices)."""
         return np.asarray(self.values)[self.space().index(points, name=self.name)]
 
@@ -153,7 +162,7 @@ class ODE:
     f: Callable[[np.ndarray, np.ndarray], np.ndarray]
     tau: float
     L: Callable[[np.ndarray], np.ndarray] | np.ndarray | None = None
-    disturbance: Any = 0.0
+    disturbance: Disturbance = 0.0
     measurement: float | np.ndarray = 0.0
     radius: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     substeps: int = 4
@@ -168,7 +177,7 @@ class Enclosure:
     """An interval function `fn(X: Interval (N, d), u: (N, m)) -> Interval (N, d)` enclosing
     one sampling step (sound when `fn` is)."""
 
-    fn: Callable[[Any, np.ndarray], Any]
+    fn: Callable[[Interval, np.ndarray], Interval]
     measurement: float | np.ndarray = 0.0
     sound: bool = True
 
@@ -182,10 +191,10 @@ class BlackBox:
     `control_names`, `state_bounds`, `control_bounds`, `periodic`), sampled empirically
     (`Empirical(k=4, axes=2)` unless another over-approximator is given)."""
 
-    simulator: Any
-    method: Any = None
+    simulator: System
+    method: OverApproximator | None = None
 
-    def overapprox(self) -> Any:
+    def overapprox(self) -> OverApproximator:
         return self.method if self.method is not None else Empirical(k=4, axes=2)
 
 
@@ -212,6 +221,33 @@ class ReachAndStay:
     box: Box
 
 
+Dynamics: TypeAlias = "ODE | Enclosure | BlackBox"
+"""How the states move: a growth bound, an interval enclosure or a black-box simulator."""
+
+Objective: TypeAlias = "Reach | Safety | ReachAndStay"
+"""What the controller achieves."""
+
+
+class ProblemOptions(TypedDict, total=False):
+    """More `Problem` fields, passed through by `build_problem` (see `Problem`)."""
+
+    action_of: Callable[[Mapping[str, float]], np.ndarray]
+    env_id: str
+    env_kwargs: dict[str, Any]
+    idle: dict[str, float]
+    cost: Callable[[Mapping[str, float]], float] | None
+    reached_info: str | None
+
+
+class BuildOptions(ProblemOptions, total=False):
+    """The keyword options of `build_problem` that `synthesize_controller` passes on."""
+
+    name: str
+    mgr: Manager | None
+    order: Sequence[str] | None
+    to_system: Callable[[np.ndarray], np.ndarray] | None
+
+
 @dataclass
 class Solution:
     """What `synthesize_controller` returns: the problem, the component interfaces, the game
@@ -221,7 +257,7 @@ class Solution:
     problem: Problem
     interfaces: dict[str, Interface]
     game: GameResult
-    controller: MemorylessController
+    controller: MemorylessController | None
     sound: bool
     seconds: dict[str, float] = field(default_factory=dict)
     stay: GameResult | None = None
@@ -291,12 +327,12 @@ def _action_of(controls: Sequence[Control]) -> Callable[[Mapping[str, float]], n
     return action_of
 
 
-def build_problem(states: Sequence[State], controls: Sequence[Control], objective: Any, *,
+def build_problem(states: Sequence[State], controls: Sequence[Control], objective: Objective, *,
                   components: Sequence[Component] | None = None, period: int = 1,
                   control_order: Sequence[str] | None = None, name: str = "system",
                   mgr: Manager | None = None, order: Sequence[str] | None = None,
                   to_system: Callable[[np.ndarray], np.ndarray] | None = None,
-                  **problem: Any) -> Problem:
+                  **problem: Unpack[ProblemOptions]) -> Problem:
     """The `Problem` of the declarations: one `InterfaceSpec` per component (reading its
     `reads`, the other controls hidden over all their values), the variables declared most
     shared first (`declare_by_sharing`, or `order`), the objective's boxes. `control_order`:
@@ -323,11 +359,11 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
     mgr = Manager() if mgr is None else mgr
     declare_by_sharing(mgr, list(specs.values()), order)
     target, avoid, safe = _boxes(objective)
+    options: ProblemOptions = {"action_of": _action_of(controls), **problem}
     return Problem(name=name, mgr=mgr, states={x: c[0] for x, c in covers.items()},
-                   controls=cspaces, bits={x: c[1] for x, c in covers.items()}, specs=specs,
+                   controls=dict(cspaces), bits={x: c[1] for x, c in covers.items()}, specs=specs,
                    target_box=dict(target), avoid_boxes=[dict(b) for b in avoid],
-                   safe_box=None if safe is None else dict(safe), period=period,
-                   **{"action_of": _action_of(controls), **problem})
+                   safe_box=None if safe is None else dict(safe), period=period, **options)
 
 
 def _read(cover: tuple[Space, int], bits: int | None, comp: Component, x: str
@@ -342,7 +378,7 @@ def _read(cover: tuple[Space, int], bits: int | None, comp: Component, x: str
     return space, bits
 
 
-def _boxes(objective: Any) -> tuple[Box, Sequence[Box], Box | None]:
+def _boxes(objective: Objective) -> tuple[Box, Sequence[Box], Box | None]:
     if isinstance(objective, Reach):
         return objective.target, objective.avoid, objective.safe
     if isinstance(objective, Safety):
@@ -352,11 +388,13 @@ def _boxes(objective: Any) -> tuple[Box, Sequence[Box], Box | None]:
     raise SynthesisError(f"unknown objective {objective!r}: use Reach, Safety or ReachAndStay")
 
 
-def synthesize_controller(states: Sequence[State], controls: Sequence[Control], dynamics: Any,
-                          objective: Any, *, components: Sequence[Component] | None = None,
-                          period: int = 1, sampler: Any = None, executor: Any = "auto",
+def synthesize_controller(states: Sequence[State], controls: Sequence[Control],
+                          dynamics: Dynamics, objective: Objective, *,
+                          components: Sequence[Component] | None = None, period: int = 1,
+                          sampler: Sampler | None = None, executor: ExecutorChoice = "auto",
                           mode: str = "decomposed", steps: int | None = None,
-                          progress: bool = True, seed: int = 0, **problem: Any) -> Solution:
+                          progress: bool = True, seed: int = 0,
+                          **problem: Unpack[BuildOptions]) -> Solution:
     """Abstract `dynamics` over the declared grid, solve `objective`, return a `Solution`.
 
     `period`: simulator steps per controller step (zero-order hold); `sampler`: which input
@@ -374,6 +412,7 @@ def synthesize_controller(states: Sequence[State], controls: Sequence[Control], 
         prob, system if system is not None else signature(states, controls),
         sampler or Exhaustive(), overapprox, executor=executor, seed=seed, progress=progress))
     stay = None
+    controller: MemorylessController | None
     if isinstance(objective, ReachAndStay):
         game, stay, controller = timed(seconds, "synthesis", lambda: reach_and_stay(
             prob, comps, objective.box, mode=mode, steps=steps, progress=progress))
@@ -406,4 +445,7 @@ def reach_and_stay(problem: Problem, components: Mapping[str, Interface], box: B
         raise SynthesisError(f"no cell inside {dict(box)} can stay there: the invariant set is "
                              "empty (a finer grid or more controls may help)")
     reach = ReachGame(pre, stay.winning).run(steps=steps, progress=progress)
+    if reach.controller is None or stay.controller is None:  # the games ran out of BDD memory
+        raise SynthesisError("no controller: "
+                             f"{reach.reason or stay.reason or 'the games made none'}")
     return reach, stay, with_stay(reach.controller, stay.controller)

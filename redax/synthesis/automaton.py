@@ -26,11 +26,16 @@ package); `omega` and `tulip` solve GR(1) games and translate no LTL to automata
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from redax.core.types import JSON, JSONObject
 from redax.errors import SynthesisError
+from redax.files.json_fields import json_list, json_str, json_strings
+
+if TYPE_CHECKING:
+    from redax.core.bdd import Manager, Node
 
 ACCEPTANCE = ("reach", "buchi", "co-buchi")
 MAX_LABELS = 12
@@ -82,7 +87,7 @@ class Guard:
         vals = (a.holds(valuation) for a in self.args)
         return all(vals) if self.op == "and" else any(vals)
 
-    def node(self, mgr: Any, labels: Mapping[str, Any]) -> Any:
+    def node(self, mgr: Manager, labels: Mapping[str, Node]) -> Node:
         """The BDD of the guard, each label replaced by its BDD in `labels`."""
         if self.op == "label":
             return labels[self.args[0]]
@@ -117,7 +122,7 @@ class _Parser:
     def _peek(self) -> str | None:
         return self.tokens[self.k] if self.k < len(self.tokens) else None
 
-    def _binary(self, op: str, symbol: str, sub: Any) -> Guard:
+    def _binary(self, op: str, symbol: str, sub: Callable[[], Guard]) -> Guard:
         args = [sub()]
         while self._peek() == symbol:
             self.k += 1
@@ -232,21 +237,29 @@ class Automaton:
         code = sum(1 << k for k, lab in enumerate(self.labels) if valuation[lab])
         return self.states[self.table[self.index(q)][code]]
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> JSONObject:
         """A JSON-able description (guards as text)."""
-        return {"states": list(self.states), "initial": self.initial,
+        return {"states": [*self.states], "initial": self.initial,
                 "transitions": [[s, str(g), t] for s, g, t in self.transitions],
-                "acceptance": self.acceptance, "accepting": sorted(self.accepting)}
+                "acceptance": self.acceptance, "accepting": [*sorted(self.accepting)]}
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> Automaton:
+    def from_dict(cls, d: Mapping[str, JSON]) -> Automaton:
         """Inverse of `to_dict`."""
-        return cls(d["states"], d["initial"], [tuple(t) for t in d["transitions"]],
-                   d["acceptance"], d["accepting"])
+        return cls(json_strings(d["states"], "states"), json_str(d["initial"], "initial"),
+                   [_transition(t) for t in json_list(d["transitions"], "transitions")],
+                   json_str(d["acceptance"], "acceptance"),
+                   json_strings(d["accepting"], "accepting"))
 
     def __repr__(self) -> str:
         return (f"Automaton({len(self.states)} states, labels {list(self.labels)}, "
                 f"{self.acceptance} {sorted(self.accepting)})")
+
+
+def _transition(t: JSON) -> tuple[str, str, str]:
+    """A saved transition `[source, guard, target]`."""
+    source, guard, target = json_strings(t, "a transition")
+    return source, guard, target
 
 
 def _guarded(region: str, avoid: str | None) -> tuple[str, str]:

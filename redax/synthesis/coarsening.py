@@ -16,11 +16,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 from redax.core.bdd import Node
 from redax.core.interface import Interface
 from redax.core.ops import coarsen
+from redax.core.types import JSON, JSONObject
 from redax.errors import PrecisionError, SynthesisError
 from redax.synthesis.predecessors import Predecessor
 
@@ -88,11 +89,11 @@ class CoarseningPre(Predecessor):
         stall = getattr(self.heuristic, "on_stall", None)
         return bool(stall()) if stall is not None else False
 
-    def progress_state(self) -> dict[str, Any]:
+    def progress_state(self) -> JSONObject:
         get = getattr(self.heuristic, "progress_state", None)
         return dict(get()) if get is not None else {}
 
-    def restore_progress(self, state: Mapping[str, Any]) -> None:
+    def restore_progress(self, state: Mapping[str, JSON]) -> None:
         put = getattr(self.heuristic, "restore_progress", None)
         if put is not None:
             put(state)
@@ -189,10 +190,10 @@ class DownsampleWithProgress:
         self.level += 1
         return True
 
-    def progress_state(self) -> dict[str, Any]:
+    def progress_state(self) -> JSONObject:
         return {"level": self.level, "levels": len(self.levels)}
 
-    def restore_progress(self, state: Mapping[str, Any]) -> None:
+    def restore_progress(self, state: Mapping[str, JSON]) -> None:
         """Continue at the saved level (refused when the saved run had other levels)."""
         if not state:
             return

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import SupportsInt, TypeVar
 
 import numpy as np
 
@@ -26,12 +26,16 @@ from redax.core.bdd import Manager, Node, bit_name
 from redax.core.dense import grid_table
 from redax.core.interface import Interface
 from redax.core.spaces import DiscreteSet, EmbeddedGrid, Space
+from redax.core.types import JSONObject
 from redax.errors import ControllerError, OutOfDomainError
 
-State = Sequence[int] | Mapping[str, Any]
+State = Sequence[SupportsInt] | Mapping[str, SupportsInt]
+"""A discrete state: cell indices (in state order, or by name) or a {bit: bool} assignment."""
+
+T = TypeVar("T")
 
 
-def _decode(space: Space, idx: int) -> Any:
+def _decode(space: Space, idx: int) -> float:
     """The value of element `idx` of a control space: a grid point, a `DiscreteSet`'s declared
     value (the integer index when it has none), or a cell centre."""
     if isinstance(space, DiscreteSet):
@@ -55,6 +59,9 @@ class MemorylessController:
         sound: False when an interrupted safety game stopped before its fixed point.
     """
 
+    meta: JSONObject
+    """The `extra` metadata of a controller read from a file (set by `load_controller`)."""
+
     def __init__(self, mgr: Manager, states: Mapping[str, Space], controls: Mapping[str, Space],
                  prec: Mapping[str, int], allowed: Node, levels: Sequence[Node],
                  kind: str = "reach", sound: bool = True) -> None:
@@ -72,9 +79,9 @@ class MemorylessController:
         self.state_bits = [bit_name(x, k) for x in self.states for k in range(self.prec[x])]
         self.control_bits = [bit_name(u, k) for u in self.controls for k in range(self.prec[u])]
         self._bit_set = set(self.state_bits)
-        self._inputs: list[dict[str, Any]] | None = None
+        self._inputs: list[dict[str, float]] | None = None
         self._input_cubes: list[Node] | None = None
-        self._value_of: dict[str, dict[tuple[bool, ...], Any]] = {}
+        self._value_of: dict[str, dict[tuple[bool, ...], float]] = {}
         for u, space in self.controls.items():
             n = self.prec[u]
             table = {}
@@ -123,7 +130,7 @@ class MemorylessController:
         return np.column_stack([s.index(pts[:, k], self.prec[x], x)
                                 for k, (x, s) in enumerate(self.states.items())])
 
-    def _per_state(self, state: State, what: str) -> dict[str, Any]:
+    def _per_state(self, state: Sequence[T] | Mapping[str, T], what: str) -> dict[str, T]:
         if isinstance(state, Mapping):
             missing = [x for x in self.states if x not in state]
             if missing:
@@ -156,7 +163,7 @@ class MemorylessController:
         """Whether a discrete state is winning."""
         return (self.winning & self.state_cube(state)) != self.mgr.false
 
-    def _level_of_cube(self, cube: Node, state: Any) -> int:
+    def _level_of_cube(self, cube: Node, state: object) -> int:
         false = self.mgr.false
         if not self.levels or (self.levels[-1] & cube) == false:
             raise ControllerError(f"state {state} is outside the winning set")
@@ -173,7 +180,7 @@ class MemorylessController:
         """The level of a winning discrete state (`ControllerError` outside the winning set)."""
         return self._level_of_cube(self.state_cube(state), state)
 
-    def _inputs_of_cube(self, cube: Node, state: Any) -> list[dict[str, Any]]:
+    def _inputs_of_cube(self, cube: Node, state: object) -> list[dict[str, float]]:
         if (self.winning & cube) == self.mgr.false:
             raise ControllerError(f"state {state} is outside the winning set")
         us = self.mgr.and_exists(self.allowed, cube, self.state_bits)
@@ -189,7 +196,7 @@ class MemorylessController:
                 out.append(combo)
         return sorted(out, key=lambda c: tuple(c[u] for u in self.controls))
 
-    def allowed_inputs(self, state: State) -> list[dict[str, Any]]:
+    def allowed_inputs(self, state: State) -> list[dict[str, float]]:
         """The allowed inputs of a winning discrete state, as `{u: value}` dicts."""
         return self._inputs_of_cube(self.state_cube(state), state)
 
@@ -203,12 +210,12 @@ class MemorylessController:
         return self.level(self.cell(point))
 
     def allowed_inputs_point(self, point: Sequence[float] | Mapping[str, float]
-                             ) -> list[dict[str, Any]]:
+                             ) -> list[dict[str, float]]:
         """The allowed inputs of the cell of a concrete point."""
         return self.allowed_inputs(self.cell(point))
 
     # ------------------------------------------------------------------ whole-grid tables
-    def inputs(self) -> list[dict[str, Any]]:
+    def inputs(self) -> list[dict[str, float]]:
         """Every control combination `{u: value}`, in the column order of `allowed_table`."""
         if self._inputs is None:
             per = [[(key, val) for key, val in self._value_of[u].items()] for u in self.controls]
@@ -230,9 +237,8 @@ class MemorylessController:
 
     def input_sets(self) -> list[Node]:
         """For each control combination of `inputs()`, the BDD of the states allowing it."""
-        self.inputs()
         return [self.mgr.and_exists(self.allowed, c, self.control_bits)
-                for c in self._input_cubes]
+                for c in self.input_cubes()]
 
     def allowed_table(self, max_cells: int = 4_000_000) -> np.ndarray:
         """Dense boolean array `table[*cell, j]`: is input `inputs()[j]` allowed in the cell."""

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from typing import Any
 
 from redax.core.bdd import Manager, Node
 from redax.core.interface import Interface
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError
+from redax.files.json_fields import json_int, json_ints, json_object, json_str, json_strings
 from redax.files.persist import Bundle, jsonable, read_bundle, write_bundle
 from redax.synthesis.automaton import Automaton
 from redax.synthesis.controller import MemorylessController
@@ -21,7 +22,7 @@ from redax.synthesis.memory import AutomatonController
 
 
 # ------------------------------------------------------------------------------------ controllers
-def save_controller(path: str | os.PathLike, controller: MemorylessController, **extra: Any
+def save_controller(path: str | os.PathLike, controller: MemorylessController, **extra: object
                     ) -> None:
     """Save a `MemorylessController`: its allowed pairs, its basins, spaces and precisions, plus
     `extra` metadata (how the abstraction was made, the game, the environment it is for)."""
@@ -32,16 +33,16 @@ def save_controller(path: str | os.PathLike, controller: MemorylessController, *
 
 
 def controller_parts(controller: MemorylessController, prefix: str = ""
-                     ) -> tuple[dict[str, Node], dict[str, Any]]:
+                     ) -> tuple[dict[str, Node], JSONObject]:
     """The BDD roots (`allowed`, `level_k`, each named after `prefix`) and the JSON payload of
     a `MemorylessController`; `controller_from` reads them back. Every file that holds a
     controller (controllers, automaton controllers, game checkpoints) writes it this way."""
     roots = {f"{prefix}allowed": controller.allowed}
     roots.update({f"{prefix}level_{k}": z for k, z in enumerate(controller.levels)})
-    payload = {
-        "states": list(controller.states),
-        "controls": list(controller.controls),
-        "prec": controller.prec,
+    payload: JSONObject = {
+        "states": [*controller.states],
+        "controls": [*controller.controls],
+        "prec": {**controller.prec},
         "levels": len(controller.levels),
         "kind": controller.kind,
         "sound": bool(controller.sound),
@@ -49,20 +50,21 @@ def controller_parts(controller: MemorylessController, prefix: str = ""
     return roots, payload
 
 
-def controller_from(mgr: Manager, bundle: Bundle, payload: Mapping[str, Any], prefix: str = ""
+def controller_from(mgr: Manager, bundle: Bundle, payload: Mapping[str, JSON], prefix: str = ""
                     ) -> MemorylessController:
     """The `MemorylessController` that `controller_parts` wrote into `bundle` (roots named
     after `prefix`, `payload` its part of the bundle's payload). Files written before the game
     kind was keyed `"kind"` keep it under `"game"`; a missing field raises `KeyError`."""
     p = payload
-    states = {n: bundle.variables[n] for n in p["states"]}
-    controls = {n: bundle.variables[n] for n in p["controls"]}
-    for n, bits in p["prec"].items():  # a variable no root depends on is declared too
-        mgr.ensure_bits(n, int(bits))
-    levels = [bundle.roots[f"{prefix}level_{k}"] for k in range(int(p["levels"]))]
-    kind = p["kind"] if "kind" in p or "game" not in p else p["game"]
-    return MemorylessController(mgr, states, controls, p["prec"], bundle.roots[f"{prefix}allowed"],
-                                levels, kind, p["sound"])
+    states = {n: bundle.variables[n] for n in json_strings(p["states"], "states")}
+    controls = {n: bundle.variables[n] for n in json_strings(p["controls"], "controls")}
+    prec = json_ints(p["prec"], "prec")
+    for n, bits in prec.items():  # a variable no root depends on is declared too
+        mgr.ensure_bits(n, bits)
+    levels = [bundle.roots[f"{prefix}level_{k}"] for k in range(json_int(p["levels"], "levels"))]
+    kind = json_str(p["kind"] if "kind" in p or "game" not in p else p["game"], "kind")
+    return MemorylessController(mgr, states, controls, prec, bundle.roots[f"{prefix}allowed"],
+                                levels, kind, bool(p["sound"]))
 
 
 def load_controller(path: str | os.PathLike, mgr: Manager | None = None
@@ -73,20 +75,20 @@ def load_controller(path: str | os.PathLike, mgr: Manager | None = None
         ctrl = controller_from(mgr, b, b.payload)
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
-    ctrl.meta = b.payload.get("extra", {})
+    ctrl.meta = json_object(b.payload.get("extra", {}), "extra")
     return ctrl
 
 
 # ------------------------------------------------------------------------------------ with memory
 def save_automaton_controller(path: str | os.PathLike, controller: AutomatonController,
-                              **extra: Any) -> None:
+                              **extra: object) -> None:
     """Save an `AutomatonController`: its product controller (as `save_controller`), the
     automaton, the automaton variable and the labels (BDD roots), plus `extra` metadata."""
     product = controller.product
     roots, payload = controller_parts(product)
     roots.update({f"label_{n}": s.pred for n, s in controller.labels.items()})
     payload.update(automaton=controller.automaton.to_dict(), var=controller.var,
-                   labels={n: {"inputs": list(s.inputs), "prec": s.prec}
+                   labels={n: {"inputs": [*s.inputs], "prec": {**s.prec}}
                            for n, s in controller.labels.items()}, extra=jsonable(extra))
     variables = {**product.states, **product.controls}
     write_bundle(path, product.mgr, Bundle("automaton-controller", roots, variables, payload))
@@ -98,12 +100,16 @@ def load_automaton_controller(path: str | os.PathLike, mgr: Manager | None = Non
     mgr, b = read_bundle(path, mgr, kind="automaton-controller")
     p = b.payload
     try:
-        labels = {n: Interface(mgr, {x: b.variables[x] for x in d["inputs"]}, {},
-                               b.roots[f"label_{n}"], bits=d["prec"])
-                  for n, d in p["labels"].items()}
-        ctrl = AutomatonController(controller_from(mgr, b, p), Automaton.from_dict(p["automaton"]),
-                                   labels, p["var"])
+        saved = {n: json_object(d, f"label {n!r}")
+                 for n, d in json_object(p["labels"], "labels").items()}
+        labels = {n: Interface(mgr, {x: b.variables[x]
+                                     for x in json_strings(d["inputs"], "inputs")},
+                               {}, b.roots[f"label_{n}"], bits=json_ints(d["prec"], "prec"))
+                  for n, d in saved.items()}
+        ctrl = AutomatonController(controller_from(mgr, b, p),
+                                   Automaton.from_dict(json_object(p["automaton"], "automaton")),
+                                   labels, json_str(p["var"], "var"))
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the controller field {exc}") from exc
-    ctrl.meta = p.get("extra", {})
+    ctrl.meta = json_object(p.get("extra", {}), "extra")
     return ctrl

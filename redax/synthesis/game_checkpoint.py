@@ -11,14 +11,15 @@ the last completed iterate, usable on its own.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 from redax.core.bdd import Manager, Node
 from redax.core.spaces import Space
+from redax.core.types import JSON, JSONObject
 from redax.errors import PersistError
 from redax.files.checkpoint import GAME_KIND
+from redax.files.json_fields import json_list, json_object, json_str, json_strings
 from redax.files.persist import Bundle, read_bundle, write_bundle
 from redax.synthesis.controller import MemorylessController
 from redax.synthesis.controller_files import controller_from, controller_parts
@@ -33,10 +34,10 @@ class GameCheckpoint:
     kind: str
     z: Node
     roots: dict[str, Node]
-    trace: list[dict[str, Any]]
+    trace: list[JSONObject]
     fixed_point: bool = False
     controller: MemorylessController | None = None
-    payload: dict[str, Any] = field(default_factory=dict)
+    payload: JSONObject = field(default_factory=dict)
 
 
 ResumeLike = GameCheckpoint | str | os.PathLike[str]
@@ -45,10 +46,10 @@ ResumeLike = GameCheckpoint | str | os.PathLike[str]
 
 def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
                          variables: Mapping[str, Space], z: Node, roots: Mapping[str, Node],
-                         trace: list[dict[str, Any]], fixed_point: bool,
+                         trace: Sequence[Mapping[str, JSON]], fixed_point: bool,
                          controller: MemorylessController | None = None, stalled: bool = False,
-                         predecessor: Mapping[str, Any] | None = None,
-                         config: Mapping[str, Any] | None = None) -> None:
+                         predecessor: Mapping[str, JSON] | None = None,
+                         config: Mapping[str, JSON] | None = None) -> None:
     """Write a game checkpoint atomically (see the module docstring); `stalled`: the last
     iteration changed nothing (the run stopped before checking for the fixed point);
     `predecessor`: the predecessor's `progress_state()` (e.g. a coarsening level); `config`:
@@ -58,7 +59,7 @@ def save_game_checkpoint(path: str | os.PathLike, mgr: Manager, kind: str,
     if controller is not None:
         ctrl_roots, ctrl = controller_parts(controller, _CONTROLLER)
         all_roots.update(ctrl_roots)
-    payload = {"game": kind, "state_roots": list(roots), "trace": trace,
+    payload: JSONObject = {"game": kind, "state_roots": [*roots], "trace": [dict(r) for r in trace],
                "fixed_point": bool(fixed_point), "stalled": bool(stalled), "controller": ctrl,
                "predecessor": dict(predecessor or {}), "config": dict(config or {})}
     write_bundle(path, mgr, Bundle(GAME_KIND, all_roots, dict(variables), payload))
@@ -73,10 +74,12 @@ def load_game_checkpoint(path: str | os.PathLike, mgr: Manager | None = None) ->
     mgr, b = read_bundle(path, mgr, kind=GAME_KIND)
     p = b.payload
     try:
-        roots = {k: b.roots[f"state:{k}"] for k in p["state_roots"]}
+        roots = {k: b.roots[f"state:{k}"] for k in json_strings(p["state_roots"], "state_roots")}
         c = p.get("controller")
-        controller = None if c is None else controller_from(mgr, b, c, _CONTROLLER)
-        return GameCheckpoint(p["game"], b.roots["z"], roots, list(p["trace"]),
+        controller = None if c is None else controller_from(
+            mgr, b, json_object(c, "controller"), _CONTROLLER)
+        trace = [json_object(r, "a trace record") for r in json_list(p["trace"], "trace")]
+        return GameCheckpoint(json_str(p["game"], "game"), b.roots["z"], roots, trace,
                               bool(p["fixed_point"]), controller, p)
     except KeyError as exc:
         raise PersistError(f"{os.fspath(path)!r} lacks the checkpoint field {exc}") from exc

@@ -24,7 +24,7 @@ import contextlib
 import dataclasses
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from types import TracebackType
 from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
@@ -32,8 +32,10 @@ from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
 from redax.core.bdd import Node, is_memory_error
 from redax.core.interface import Interface
 from redax.core.order_probe import order_probe
-from redax.errors import SignatureMismatchError, SynthesisError, UnknownVariableError
+from redax.core.types import JSON
+from redax.errors import PersistError, SignatureMismatchError, SynthesisError, UnknownVariableError
 from redax.files.checkpoint import Checkpoint, CheckpointLike, as_checkpoint
+from redax.files.json_fields import json_float, json_int, json_object
 from redax.synthesis.controller import MemorylessController
 from redax.synthesis.game_checkpoint import (
     GameCheckpoint,
@@ -225,7 +227,8 @@ class _Game(_Sets, Generic[S]):
             raise SynthesisError(f"steps must be >= 0, got {steps}")
         ck = as_checkpoint(checkpoint)
         z = self._init()
-        state, trace, fixed = self._start(z), [], False
+        state, fixed = self._start(z), False
+        trace: list[IterationRecord] = []
         if resume is not None:
             z, state, trace, fixed = self._resume(resume)
         saves = _Saves(ck, len(trace))
@@ -241,14 +244,14 @@ class _Game(_Sets, Generic[S]):
                 fixed = reached
                 if fixed:
                     break
-                if saves.due(len(trace)):
+                if ck is not None and saves.due(len(trace)):
                     with saves.timed(len(trace)):
                         self._save(ck, z, state, trace, fixed)
                 if drive.out_of_time():
                     break
         sound = fixed or self.kind != "safety"
         controller = drive.controller(lambda: self._controller(state, z, sound))
-        if saves.final(len(trace), drive.interrupted):
+        if ck is not None and saves.final(len(trace), drive.interrupted):
             self._save(ck, z, state, trace, fixed, controller or False,
                        stalled=reached and not fixed)
         return GameResult(self._sink(z), len(trace), fixed, controller, trace,
@@ -271,7 +274,8 @@ class _Game(_Sets, Generic[S]):
         variables = {**self.states, **self.cpre.control_spaces}
         save_game_checkpoint(ck.path, self.mgr, self.kind, variables, z,
                              self._state_roots(state), [dataclasses.asdict(r) for r in trace],
-                             fixed, controller or None, stalled=stalled,
+                             fixed, controller if isinstance(controller, MemorylessController)
+                             else None, stalled=stalled,
                              predecessor=self.cpre.progress_state(), config=ck.config)
 
     def _resume(self, resume: ResumeLike) -> tuple[Node, S, list[IterationRecord], bool]:
@@ -284,12 +288,22 @@ class _Game(_Sets, Generic[S]):
         if extra:
             raise SynthesisError(f"the checkpoint's winning set reads {sorted(extra)}, which "
                                  f"are not state bits of this game")
-        trace = [IterationRecord(**r) for r in ck.trace]
-        self.cpre.restore_progress(ck.payload.get("predecessor", {}))
+        trace = [_record(r) for r in ck.trace]
+        self.cpre.restore_progress(json_object(ck.payload.get("predecessor", {}), "predecessor"))
         fixed = ck.fixed_point
         if ck.payload.get("stalled", False):  # stopped between a repeated iterate and its report
             fixed = fixed or not self.cpre.on_fixed_point()
         return ck.z, self._state_from(ck.roots, len(trace)), trace, fixed
+
+
+def _record(r: Mapping[str, JSON]) -> IterationRecord:
+    """An `IterationRecord` from its fields as a checkpoint's trace keeps them."""
+    unknown = set(r) - {f.name for f in dataclasses.fields(IterationRecord)}
+    if unknown:
+        raise PersistError(f"a trace record has unknown fields {sorted(unknown)}")
+    return IterationRecord(json_int(r["step"], "step"), json_int(r["states"], "states"),
+                           json_int(r["nodes"], "nodes"), json_float(r["seconds"], "seconds"),
+                           bool(r.get("coarsened", False)))
 
 
 class _Saves:
@@ -329,7 +343,8 @@ class _Driver:
                  time_budget: float | None) -> None:
         self.kind, self.steps, self.progress = kind, steps, progress
         self.callback, self.time_budget = callback, time_budget
-        self.interrupted, self.reason = False, None
+        self.interrupted = False
+        self.reason: str | None = None
         self.bar: tqdm | None = None
 
     def __enter__(self) -> _Driver:

@@ -12,12 +12,12 @@ Labels are looked up in dense tables over their own variables (a label reads a f
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
 from redax.core.dense import grid_table
 from redax.core.interface import Interface
+from redax.core.types import JSONObject
 from redax.errors import ControllerError
 from redax.synthesis.automaton import Automaton
 from redax.synthesis.controller import MemorylessController
@@ -29,6 +29,10 @@ class AutomatonController:
     module). Attributes mirror a memoryless controller on the system: `mgr`, `states`,
     `controls`, `prec`, `state_bits`, `winning` (from the start), `levels = [winning]`,
     `kind`, `sound`; `product`, `automaton`, `labels`, `var` hold the rest."""
+
+    meta: JSONObject
+    """The `extra` metadata of a controller read from a file (set by
+    `load_automaton_controller`)."""
 
     def __init__(self, product: MemorylessController, automaton: Automaton,
                  labels: Mapping[str, Interface], var: str = "q") -> None:
@@ -107,7 +111,7 @@ class AutomatonController:
         cube = self.mgr.exist(self.mgr.bits(self.var), cube)
         return (self.winning & cube) != self.mgr.false
 
-    def allowed_inputs(self, point: Sequence[float], q: int) -> list[dict[str, Any]]:
+    def allowed_inputs(self, point: Sequence[float], q: int) -> list[dict[str, float]]:
         """The inputs allowed at a system point when the automaton is in state `q` (index)."""
         return self.product.allowed_inputs({**dict(zip(self.states, self.cell(point),
                                                        strict=True)), self.var: int(q)})

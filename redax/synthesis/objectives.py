@@ -15,11 +15,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
 
 from redax.core.interface import Interface
 from redax.synthesis.automaton import Automaton
-from redax.synthesis.games import GameResult, ReachGame
+from redax.synthesis.games import GameResult, IterationRecord, ReachGame
 from redax.synthesis.memory import AutomatonController
 from redax.synthesis.omega import BuchiGame, CoBuchiGame
 from redax.synthesis.predecessors import Predecessor
@@ -41,15 +40,16 @@ class ObjectiveResult:
         return self.product.project(self.game.winning.pred)
 
 
-def product_game(product: Product) -> Any:
+def product_game(product: Product) -> ReachGame | BuchiGame | CoBuchiGame:
     """The game of the automaton's acceptance on the product."""
-    games = {"reach": ReachGame, "buchi": BuchiGame, "co-buchi": CoBuchiGame}
+    games: dict[str, Callable[[Predecessor, Interface], ReachGame | BuchiGame | CoBuchiGame]] = {
+        "reach": ReachGame, "buchi": BuchiGame, "co-buchi": CoBuchiGame}
     return games[product.automaton.acceptance](product.pre, product.accepting())
 
 
 def solve(pre: Predecessor, automaton: Automaton, labels: Mapping[str, Label], var: str = "q",
           *, steps: int | None = None, progress: bool = True,
-          callback: Callable[[Any], None] | None = None,
+          callback: Callable[[IterationRecord], None] | None = None,
           time_budget: float | None = None) -> ObjectiveResult:
     """Build the product of `pre` with `automaton` over `labels`, run its game (to the fixed
     point, `steps` (outer) iterations, or an interruption) and return the result."""

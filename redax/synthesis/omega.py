@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Generic, TypeVar
 
 from redax.core.bdd import Node
 from redax.core.interface import Interface
@@ -38,8 +39,10 @@ from redax.synthesis.games import (
 )
 from redax.synthesis.predecessors import Predecessor
 
+T = TypeVar("T")
 
-class _Nested(_Sets):
+
+class _Nested(_Sets, Generic[T]):
     """The loop both nested games share: outer iterations, each running an inner game.
 
     A nested game defines its outer bookkeeping: `_start()`, `_iterate(state)` (the outer
@@ -48,6 +51,19 @@ class _Nested(_Sets):
     `_final_controller(state, sound)`."""
 
     _inner_reason: str | None = None
+
+    def _start(self) -> T:
+        raise NotImplementedError
+
+    def _iterate(self, state: T) -> Node:
+        raise NotImplementedError
+
+    def _outer(self, state: T, progress: bool, time_budget: float | None
+               ) -> tuple[T, bool] | None:
+        raise NotImplementedError
+
+    def _final_controller(self, state: T, sound: bool) -> MemorylessController | None:
+        raise NotImplementedError
 
     def run(self, steps: int | None = None, progress: bool = True,
             callback: Callable[[IterationRecord], None] | None = None,
@@ -63,7 +79,7 @@ class _Nested(_Sets):
                 t0 = time.perf_counter()
                 got = self._outer(state, progress, drive.left())
                 if got is None:  # the inner game was interrupted
-                    drive.interrupt(self._inner_reason)
+                    drive.interrupt(self._inner_reason or "an inner game was interrupted")
                     break
                 state, fixed = got
                 rec = self._record(len(trace) + 1, self._iterate(state),
@@ -89,7 +105,7 @@ class _Nested(_Sets):
                                       {x: self.prec[x] for x in self.states})
 
 
-class BuchiGame(_Nested):
+class BuchiGame(_Nested[tuple[Node, GameResult | None]]):
     """Visit `accepting` infinitely often: `νZ. μY. (B ∩ cpre(Z)) ∪ cpre(Y)` (see the module)."""
 
     kind = "buchi"
@@ -140,7 +156,7 @@ class _StayOrExit(SafetyGame):
         return z & ((pre & self.sets["safe"].pred) | self.exit)
 
 
-class CoBuchiGame(_Nested):
+class CoBuchiGame(_Nested[tuple[Node, Node, list[Node]]]):
     """Eventually stay in `persistent`: `μY. νZ. (C ∩ cpre(Z)) ∪ cpre(Y)` (see the module)."""
 
     kind = "co-buchi"

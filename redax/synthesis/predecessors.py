@@ -19,12 +19,12 @@ share an output.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 from redax.core.bdd import Manager, Node, bit_name
 from redax.core.interface import Interface
 from redax.core.ops import coarsen, topological
 from redax.core.spaces import Space
+from redax.core.types import JSON, JSONObject
 from redax.errors import (
     SignatureMismatchError,
     SynthesisError,
@@ -71,12 +71,12 @@ class Predecessor:
         """Called when a game stalls; a predecessor with finer levels switches and says True."""
         return False
 
-    def progress_state(self) -> dict[str, Any]:
+    def progress_state(self) -> JSONObject:
         """What a game checkpoint keeps of this predecessor's own progress (JSON values, e.g.
         a coarsening level); `{}` when it has none."""
         return {}
 
-    def restore_progress(self, state: Mapping[str, Any]) -> None:
+    def restore_progress(self, state: Mapping[str, JSON]) -> None:
         """Take back a `progress_state()` saved in a checkpoint."""
         if state:
             raise SynthesisError(f"the checkpoint was written by a predecessor with progress "
@@ -148,11 +148,12 @@ class Predecessor:
 def _validate(inputs: Mapping[str, Space], outputs: Mapping[str, Space], states: StatePairs,
               control: Sequence[str], what: str) -> tuple[list[tuple[str, str]], list[str]]:
     """Check the state / control pairing against a signature; return them as lists."""
-    states = [tuple(p) for p in states]
+    pairs = [tuple(p) for p in states]
     control = [control] if isinstance(control, str) else list(control)
-    for p in states:
+    for p in pairs:
         if len(p) != 2:
             raise SynthesisError(f"states must be (x, x_next) pairs, got {p!r}")
+    states = [(x, xn) for x, xn in pairs]
     if not states:
         raise SynthesisError("a predecessor needs at least one (x, x_next) state pair")
     names = [n for p in states for n in p]

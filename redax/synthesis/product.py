@@ -18,8 +18,7 @@ label cell means being in the box). Obstacles want every cell that meets the clo
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Iterable, Mapping
 
 from redax.core.bdd import Manager, Node
 from redax.core.interface import NEXT, Interface
@@ -148,7 +147,7 @@ class Product:
     def mgr(self) -> Manager:
         return self.system.mgr
 
-    def states_of(self, names: Any) -> Interface:
+    def states_of(self, names: Iterable[str]) -> Interface:
         """The sink of the (valid) product states whose automaton state is in `names`."""
         pred = self.mgr.false
         for q in names:

@@ -19,7 +19,6 @@ set of cells by the closed box of their union, variable by variable.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
@@ -34,7 +33,7 @@ Box = dict[str, tuple[float, float]]
 
 
 def least_cost_rule(controller: MemorylessController,
-                    cost: Callable[[Mapping[str, Any]], float]) -> Node:
+                    cost: Callable[[Mapping[str, float]], float]) -> Node:
     """BDD over (x, u) of the allowed pairs whose input has the least cost among the state's
     allowed inputs (all tied cheapest inputs are kept)."""
     mgr = controller.mgr
