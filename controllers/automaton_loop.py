@@ -11,8 +11,8 @@ Start states are drawn uniformly from the states that win from the start (`sampl
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
+import gymnasium
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -45,9 +45,10 @@ class AutomatonReport:
         return sum(1 for r in self.reasons if r == reason)
 
 
-def run_automaton(env: Any, policy: AutomatonPolicy, initial_states: np.ndarray | None = None,
-                  episodes: int = 200, max_steps: int = 500, seed: int | None = 0,
-                  progress: bool = False) -> AutomatonReport:
+def run_automaton(env: gymnasium.Env, policy: AutomatonPolicy,
+                  initial_states: np.ndarray | None = None, episodes: int = 200,
+                  max_steps: int = 500, seed: int | None = 0, progress: bool = False
+                  ) -> AutomatonReport:
     """Run `policy` in closed loop on `env` from `initial_states` (default: `episodes` points
     drawn from the policy's winning starts) and replay its automaton (see the module)."""
     ctrl = policy.controller

@@ -8,7 +8,7 @@ segments coloured by the automaton state they were in.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,10 +16,14 @@ from controllers.automaton_loop import AutomatonReport
 from redax.export.plot import _extent, _pyplot, plot_set
 from redax.synthesis.memory import AutomatonController
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
 Box2 = Sequence[Sequence[float]]
 
 
-def _boxes(ax: Any, regions: Mapping[str, Box2], obstacles: Sequence[Box2], legend: bool
+def _boxes(ax: Axes, regions: Mapping[str, Box2], obstacles: Sequence[Box2], legend: bool
            ) -> None:
     from matplotlib.patches import Rectangle
 
@@ -39,7 +43,7 @@ def _boxes(ax: Any, regions: Mapping[str, Box2], obstacles: Sequence[Box2], lege
 def plot_automaton_runs(report: AutomatonReport, controller: AutomatonController,
                         regions: Mapping[str, Box2], obstacles: Sequence[Box2] = (),
                         xvar: str = "px", yvar: str = "py", path: str | None = None,
-                        title: str = "", shown: int = 12) -> Any:
+                        title: str = "", shown: int = 12) -> Figure:
     """Draw `shown` runs over the regions (left) and the first run coloured by automaton state
     (right); save a PNG to `path` when given. Returns the figure."""
     plt = _pyplot()

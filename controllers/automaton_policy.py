@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Mapping
-from typing import Any
 
+import gymnasium
 import numpy as np
+import numpy.typing as npt
 
-from controllers.policy import ActionMap, Choice, ControllerPolicy, ObsMap
+from controllers.policy import ActionMap, Choice, ControllerPolicy, FallbackAction, ObsMap
 from redax.synthesis.memory import AutomatonController
 
 
@@ -47,7 +48,8 @@ class AutomatonPolicy:
     def __init__(self, controller: AutomatonController, obs_map: ObsMap = None,
                  action_map: ActionMap = None, *, choice: Choice = "progress",
                  seed: int | None = None, on_outside: str = "raise",
-                 fallback_action: Any = None, action_space: Any = None,
+                 fallback_action: FallbackAction = None,
+                 action_space: gymnasium.spaces.Space | None = None,
                  max_cells: int = 4_000_000) -> None:
         self.controller = controller
         self.policy = ControllerPolicy(controller.product, _with_memory(obs_map, controller.var),
@@ -57,9 +59,9 @@ class AutomatonPolicy:
                                        action_space=action_space, max_cells=max_cells)
         self.inputs, self.actions = self.policy.inputs, self.policy.actions
         self.memory = controller.initial_memory
-        self.last_info: dict[str, Any] = {}
+        self.last_info: dict[str, object] = {}
 
-    def __deepcopy__(self, memo: dict[int, Any]) -> AutomatonPolicy:
+    def __deepcopy__(self, memo: dict[int, object]) -> AutomatonPolicy:
         """A copy with its own memory and product policy, sharing the controller."""
         new = copy.copy(self)
         new.policy = copy.deepcopy(self.policy, memo)
@@ -71,19 +73,19 @@ class AutomatonPolicy:
         """Start an episode: the memory becomes `q_init`."""
         self.memory = self.controller.initial_memory
 
-    def _rows(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
+    def _rows(self, obs: npt.ArrayLike, memory: np.ndarray) -> np.ndarray:
         obs = np.atleast_2d(np.asarray(obs, dtype=float))
         return np.column_stack([obs, np.broadcast_to(memory, (len(obs),)).astype(float)])
 
-    def state_points(self, observation: Any) -> np.ndarray:
+    def state_points(self, observation: npt.ArrayLike) -> np.ndarray:
         """The system state points `(N, n_states)` of an observation or a batch."""
         obs = np.atleast_2d(np.asarray(observation, dtype=float))
         return self.policy.states_of(self._rows(obs, np.zeros(len(obs))))[:, :-1]
 
-    def _advance(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
+    def _advance(self, obs: npt.ArrayLike, memory: np.ndarray) -> np.ndarray:
         return self.controller.advance(memory, self.state_points(obs))
 
-    def observe(self, observation: Any) -> int:
+    def observe(self, observation: npt.ArrayLike) -> int:
         """Read one observation: `m := δ(m, v(x))`; returns the new automaton state index."""
         self.memory = int(self._advance(observation, np.array([self.memory]))[0])
         return self.memory
@@ -94,7 +96,7 @@ class AutomatonPolicy:
         return self.controller.automaton.states[self.memory]
 
     # ------------------------------------------------------------------ decisions
-    def decide(self, observation: Any) -> tuple[np.ndarray, dict[str, Any]]:
+    def decide(self, observation: npt.ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """Observe, then decide on the product: (action, info), info as `ControllerPolicy`'s
         plus `memory` (the automaton state index) and `automaton_state` (its name)."""
         q = self.observe(observation)
@@ -103,12 +105,13 @@ class AutomatonPolicy:
         self.last_info = info
         return action, info
 
-    def __call__(self, observation: Any) -> np.ndarray:
+    def __call__(self, observation: npt.ArrayLike) -> np.ndarray:
         """The action for one observation (advancing the memory)."""
         return self.decide(observation)[0]
 
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, observation: npt.ArrayLike, state: npt.ArrayLike | None = None,
+                episode_start: npt.ArrayLike | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Stable-Baselines3's `predict`: `(actions, memories)` for an observation `(d,)` or a
         batch `(N, d)`; `state` holds the memories (None: `q_init`), reset where
         `episode_start` is set."""
@@ -125,7 +128,7 @@ class AutomatonPolicy:
         return (actions if obs.ndim >= 2 else actions[0]), mem
 
     # ------------------------------------------------------------------ queries
-    def allowed_indices(self, observation: Any) -> np.ndarray:
+    def allowed_indices(self, observation: npt.ArrayLike) -> np.ndarray:
         """Indices into `inputs` of the inputs allowed at an observation, at the current memory
         (call `observe` on it first)."""
         return self.policy.allowed_indices(self._rows(observation, np.array([self.memory]))[0])

@@ -22,15 +22,19 @@ input), `frame` (the frame of the step the action is for), `idle`, `fallback` an
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 
 from controllers.policy import ControllerPolicy
 from controllers.validate import sample_winning
 from redax import ControllerError, MemorylessController
+from redax.core.types import JSONObject
 
 FreeFlight = Callable[[np.ndarray, np.ndarray], np.ndarray]
+ActionOf = Callable[[Mapping[str, float], Mapping[str, float]], np.ndarray]
+InputCost = Callable[[Mapping[str, float]], float]
 _R, _RN, _Q, _K, _IDLE, _PRED = range(6)
 
 
@@ -38,8 +42,7 @@ class InnerTable:
     """The least-cost allowed input of every cell of an inner controller, as a dense table
     (-1 outside its winning set)."""
 
-    def __init__(self, controller: MemorylessController,
-                 cost: Callable[[Mapping[str, Any]], float]) -> None:
+    def __init__(self, controller: MemorylessController, cost: InputCost) -> None:
         self.spaces = [(s, controller.prec[x]) for x, s in controller.states.items()]
         self.shape = controller.shape
         allowed = controller.allowed_table().reshape(-1, len(controller.inputs()))
@@ -65,7 +68,7 @@ class InnerTable:
         return -1 if flat < 0 else int(self.best[flat])
 
 
-def prefer_stay(observation: np.ndarray, candidates: Sequence[Mapping[str, Any]]) -> int:
+def prefer_stay(observation: np.ndarray, candidates: Sequence[Mapping[str, float]]) -> int:
     """Among the outer candidates, the first keeping the reference (`rn` equal to the state's
     `r`, the observation's last entry), else the first."""
     r = float(observation[-1])
@@ -91,14 +94,17 @@ class CascadePolicy:
         cost: the inner input cost the envelopes were computed with.
         start_box: the fast states' box (`{name: (lo, hi)}`) assumed at the initial reference.
         free_flight, tolerance: see the module docstring.
+
+    `meta` holds the saved file's metadata on a policy `controllers.load_policy` made.
     """
+
+    meta: JSONObject
 
     def __init__(self, outer: MemorylessController,
                  inner: Mapping[tuple[str, str], MemorylessController],
                  references: Sequence[str], initial: str, period: int,
                  slow: Sequence[int], fast: Sequence[int],
-                 action_of: Callable[[Mapping[str, Any], Mapping[str, Any]], np.ndarray],
-                 idle_action: np.ndarray, cost: Callable[[Mapping[str, Any]], float],
+                 action_of: ActionOf, idle_action: np.ndarray, cost: InputCost,
                  start_box: Mapping[str, tuple[float, float]],
                  free_flight: FreeFlight | None = None, tolerance: float = 1e-9) -> None:
         if period < 1:
@@ -120,7 +126,7 @@ class CascadePolicy:
         self.tolerance = float(tolerance)
         self.width = _PRED + (0 if free_flight is None else len(self.slow) + len(self.fast))
         self._state = self.initial_state()
-        self.last_info: dict[str, Any] = {}
+        self.last_info: dict[str, object] = {}
 
     # ------------------------------------------------------------------ memory
     def initial_state(self, n: int | None = None) -> np.ndarray:
@@ -134,7 +140,7 @@ class CascadePolicy:
         self._state = self.initial_state()
 
     # ------------------------------------------------------------------ queries
-    def is_winning(self, observation: Any) -> bool:
+    def is_winning(self, observation: npt.ArrayLike) -> bool:
         """Whether a start lies in the cascade's winning set: the slow state in the outer basin
         at the initial reference and the fast state in the initial box."""
         obs = np.asarray(observation, dtype=float).reshape(-1)
@@ -180,11 +186,12 @@ class CascadePolicy:
         raise ControllerError(f"fewer than {n} of 100 x {n} winning starts lie inside {within}")
 
     # ------------------------------------------------------------------ acting
-    def step(self, observation: Any, memory: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, observation: npt.ArrayLike, memory: npt.ArrayLike
+             ) -> tuple[np.ndarray, np.ndarray]:
         """One frame: the action for one observation and the memory after it."""
         obs = np.asarray(observation, dtype=float).reshape(-1)
         mem = np.array(memory, dtype=float)
-        info: dict[str, Any] = {"fallback": False, "reason": None}
+        info: dict[str, object] = {"fallback": False, "reason": None}
         if not mem[_IDLE] and self.free_flight is not None and not np.isnan(mem[_PRED]):
             if np.max(np.abs(obs - mem[_PRED:])) > self.tolerance:
                 mem[_IDLE], info["reason"] = 1, "model_left"
@@ -194,7 +201,8 @@ class CascadePolicy:
             if outer_info["fallback"]:
                 mem[_IDLE], info["reason"], info["fallback"] = 1, "not_winning", True
             else:
-                mem[_RN], mem[_Q] = choice[-1], self.outer.inputs.index(outer_info["input"])
+                chosen = cast(dict[str, float], outer_info["input"])  # set where no fallback
+                mem[_RN], mem[_Q] = choice[-1], self.outer.inputs.index(chosen)
         action = self.idle_action
         info.update(source=self.names[int(mem[_R])], frame=int(mem[_K]))
         if not mem[_IDLE]:
@@ -216,14 +224,15 @@ class CascadePolicy:
         self.last_info = info
         return np.array(action, dtype=float), mem
 
-    def __call__(self, observation: Any) -> np.ndarray:
+    def __call__(self, observation: npt.ArrayLike) -> np.ndarray:
         """The action for one observation, keeping the memory inside (call `reset()` between
         episodes)."""
         action, self._state = self.step(observation, self._state)
         return action
 
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, observation: npt.ArrayLike, state: npt.ArrayLike | None = None,
+                episode_start: npt.ArrayLike | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Stable-Baselines3's `predict`: `(actions, state)` for one observation `(d,)` or a
         batch `(N, d)`; `state` is the memory (None: fresh), rows with `episode_start` set
         start afresh."""

@@ -13,24 +13,28 @@ each worker makes its own copy), or through a vector environment of `vector` cop
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import gymnasium
 import numpy as np
+import numpy.typing as npt
+from gymnasium.vector import AsyncVectorEnv
 
 from redax.errors import SpaceError
 
-StateGet = Callable[[Any], np.ndarray]
-StateSet = Callable[[Any, np.ndarray], None]
+StateGet = Callable[[gymnasium.Env], npt.ArrayLike]
+StateSet = Callable[[gymnasium.Env, np.ndarray], None]
 
 
-def _get(env: Any) -> np.ndarray:
-    return np.asarray(env.unwrapped.state, dtype=float)
+def _get(env: gymnasium.Env) -> np.ndarray:
+    inner: Any = env.unwrapped  # any environment keeping its state in `state`
+    return np.asarray(inner.state, dtype=float)
 
 
-def _set(env: Any, x: np.ndarray) -> None:
-    env.unwrapped.state = np.array(x, dtype=float)
+def _set(env: gymnasium.Env, x: np.ndarray) -> None:
+    inner: Any = env.unwrapped  # any environment keeping its state in `state`
+    inner.state = np.array(x, dtype=float)
 
 
 class GymSimulator:
@@ -43,13 +47,16 @@ class GymSimulator:
     `vector`: step a vector environment of that many copies (0: one environment).
     """
 
-    def __init__(self, env_id: str, state_names: Sequence[str], state_bounds: Any,
-                 control_names: Sequence[str], control_bounds: Any,
-                 periodic: Sequence[bool] | None = None, *, env_kwargs: dict | None = None,
+    def __init__(self, env_id: str, state_names: Sequence[str], state_bounds: npt.ArrayLike,
+                 control_names: Sequence[str], control_bounds: npt.ArrayLike,
+                 periodic: Sequence[bool] | None = None, *,
+                 env_kwargs: Mapping[str, object] | None = None,
                  get_state: StateGet | None = None, set_state: StateSet | None = None,
-                 to_action: Callable[[np.ndarray], Any] | None = None, vector: int = 0,
+                 to_action: Callable[[np.ndarray], object] | None = None, vector: int = 0,
                  state_attr: str = "state") -> None:
-        self.env_id, self.env_kwargs = env_id, dict(env_kwargs or {})
+        self.env_id = env_id
+        # the options of whatever environment `env_id` names: gymnasium.make takes them as Any
+        self.env_kwargs: dict[str, Any] = dict(env_kwargs or {})
         self.state_names, self.control_names = tuple(state_names), tuple(control_names)
         self.state_bounds = np.asarray(state_bounds, dtype=float).reshape(-1, 2)
         self.control_bounds = np.asarray(control_bounds, dtype=float).reshape(-1, 2)
@@ -63,11 +70,11 @@ class GymSimulator:
         if self.vector and (get_state or set_state):
             raise SpaceError("a vector environment sets its copies' state through state_attr; "
                              "user get_state / set_state need vector=0")
-        self._env: Any = None
-        self._vec: Any = None
+        self._env: gymnasium.Env | None = None
+        self._vec: AsyncVectorEnv | None = None
         self._check_settable()
 
-    def __getstate__(self) -> dict[str, Any]:
+    def __getstate__(self) -> dict[str, object]:
         return {**self.__dict__, "_env": None, "_vec": None}
 
     def close(self) -> None:
@@ -78,7 +85,7 @@ class GymSimulator:
         self._env = self._vec = None
 
     @property
-    def env(self) -> Any:
+    def env(self) -> gymnasium.Env:
         """This process's environment copy (made on first use)."""
         if self._env is None:
             self._env = gymnasium.make(self.env_id, **self.env_kwargs)
@@ -102,7 +109,7 @@ class GymSimulator:
             raise SpaceError(f"the state of {self.env_id} cannot be set: set to {x.tolist()}, "
                              f"it reads back {back.tolist()}; give set_state / get_state")
 
-    def _action(self, u: np.ndarray) -> Any:
+    def _action(self, u: np.ndarray) -> object:
         if self.to_action is not None:
             return self.to_action(u)
         space = self.env.action_space
@@ -131,16 +138,15 @@ class GymSimulator:
     def _step_vector(self, x: np.ndarray, u: np.ndarray, steps: int) -> np.ndarray:
         if self._vec is None:
             make = [lambda: gymnasium.make(self.env_id, **self.env_kwargs).unwrapped] * self.vector
-            self._vec = gymnasium.vector.AsyncVectorEnv(
-                make, autoreset_mode=gymnasium.vector.AutoresetMode.DISABLED)
+            self._vec = AsyncVectorEnv(make, autoreset_mode=gymnasium.vector.AutoresetMode.DISABLED)
             self._vec.reset(seed=0)
         vec, n, out = self._vec, self.vector, np.empty_like(x)
         for s in range(0, len(x), n):
             rows = slice(s, min(s + n, len(x)))
             k = rows.stop - rows.start
             cur = [*x[rows], *[x[rows][0]] * (n - k)]
-            acts = [self._action(r) for r in u[rows]]
-            acts = np.array(acts + [acts[0]] * (n - k))
+            given = [self._action(r) for r in u[rows]]
+            acts = np.array(given + [given[0]] * (n - k))
             vec.set_attr(self.state_attr, [np.array(c) for c in cur])
             for _ in range(steps):
                 _, _, term, trunc, _ = vec.step(acts)

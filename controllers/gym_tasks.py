@@ -11,24 +11,30 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import gymnasium
 import numpy as np
+import numpy.typing as npt
 
+from controllers.automaton_policy import AutomatonPolicy
+from controllers.policy import ControllerPolicy
 from controllers.validate import Success
+from redax import MemorylessController
+from redax.synthesis.memory import AutomatonController
 
 
-def _observe(env: Any) -> np.ndarray:
-    inner = env.unwrapped
+def _observe(env: gymnasium.Env) -> object:
+    inner: Any = env.unwrapped  # any environment: its own `_get_obs` or `state`
     if hasattr(inner, "_get_obs"):
         return inner._get_obs()
     return np.asarray(inner.state, dtype=env.observation_space.dtype)
 
 
-def _set(env: Any, x: np.ndarray) -> None:
-    env.unwrapped.state = np.array(x, dtype=float)
+def _set(env: gymnasium.Env, x: np.ndarray) -> None:
+    inner: Any = env.unwrapped  # any environment keeping its state in `state`
+    inner.state = np.array(x, dtype=float)
 
 
 class SetStateOnReset(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
@@ -38,8 +44,8 @@ class SetStateOnReset(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
     a controller state point to the environment's state (default: itself)."""
 
     def __init__(self, env: gymnasium.Env,
-                 set_state: Callable[[Any, np.ndarray], None] | None = None,
-                 observe: Callable[[Any], Any] | None = None,
+                 set_state: Callable[[gymnasium.Env, np.ndarray], None] | None = None,
+                 observe: Callable[[gymnasium.Env], object] | None = None,
                  to_state: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         gymnasium.utils.RecordConstructorArgs.__init__(self, set_state=set_state,
                                                        observe=observe, to_state=to_state)
@@ -48,8 +54,8 @@ class SetStateOnReset(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
         self.observe = _observe if observe is None else observe
         self.to_state = to_state
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[Any, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, object] | None = None
+              ) -> tuple[object, dict[str, object]]:
         opts = dict(options or {})
         state = opts.pop("state", None)
         obs, info = self.env.reset(seed=seed, options=opts or None)
@@ -64,20 +70,20 @@ class ScalarAction:
     """`policy` with each action `[a]` returned as `int(a)` (for a `Discrete` action space);
     `last_info` and `controller` are the policy's."""
 
-    def __init__(self, policy: Any) -> None:
+    def __init__(self, policy: ControllerPolicy | AutomatonPolicy) -> None:
         self.policy = policy
-        self.controller = policy.controller
+        self.controller: MemorylessController | AutomatonController | None = policy.controller
 
     @property
-    def last_info(self) -> dict[str, Any]:
+    def last_info(self) -> dict[str, object]:
         return self.policy.last_info
 
-    def __call__(self, obs: Any) -> int:
+    def __call__(self, obs: npt.ArrayLike) -> int:
         return int(np.asarray(self.policy(obs)).reshape(-1)[0])
 
 
 def terminated_success(trajectory: np.ndarray, terminated: bool, truncated: bool,
-                       info: dict[str, Any]) -> bool:
+                       info: Mapping[str, object]) -> bool:
     """Success is the environment's own termination (before any truncation)."""
     return bool(terminated)
 
@@ -87,7 +93,7 @@ def stays_inside(inside: Callable[[np.ndarray], np.ndarray]) -> Success:
     time limit): the run ended held in the set."""
 
     def success(trajectory: np.ndarray, terminated: bool, truncated: bool,
-                info: dict[str, Any]) -> bool:
+                info: Mapping[str, object]) -> bool:
         ok = np.asarray(inside(trajectory), dtype=bool)
         return bool(truncated and not terminated and ok[-1] and ok.any())
 
@@ -107,7 +113,7 @@ class StatesInTurn:
     """An `initial_state` for an environment that takes a callable: the given states, one per
     reset, in turn (to fly chosen starts, such as winning ones, through `reset`)."""
 
-    def __init__(self, states: np.ndarray) -> None:
+    def __init__(self, states: npt.ArrayLike) -> None:
         self.states = np.array(states, dtype=float)
         self.next = 0
 

@@ -12,25 +12,28 @@ observations, `(frames, d)`), so a trajectory can be drawn frame by frame.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.core import ActType, ObsType
 
 from redax import ControllerError
 
 
-class HoldAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class HoldAction(gym.Wrapper[ObsType, ActType, ObsType, ActType],
+                 gym.utils.RecordConstructorArgs):
     """Repeat every action for `period` steps of the wrapped environment (see the module)."""
 
-    def __init__(self, env: gym.Env, period: int) -> None:
+    def __init__(self, env: gym.Env[ObsType, ActType], period: int) -> None:
         if isinstance(period, bool) or not isinstance(period, int | np.integer) or period < 1:
             raise ControllerError(f"period must be a positive integer, got {period!r}")
         gym.utils.RecordConstructorArgs.__init__(self, period=int(period))
         gym.Wrapper.__init__(self, env)
         self.period = int(period)
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: ActType
+             ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, object]]:
         """`period` steps of the wrapped environment under `action` (fewer if it ends)."""
         total = 0.0
         frames = []

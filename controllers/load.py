@@ -9,12 +9,13 @@ in its metadata (`extra["model"]`, see CASCADE_MODELS); a controller file become
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
-from typing import Any
+from typing import TypedDict, Unpack
 
-from controllers.cascade_policy import CascadePolicy
-from controllers.closed_loop import cheapest, table_maps
-from controllers.policy import ControllerPolicy
+import numpy as np
+
+from controllers.cascade_policy import ActionOf, CascadePolicy, FreeFlight, InputCost
+from controllers.closed_loop import cheapest, idle_controls, table_maps
+from controllers.policy import ControllerPolicy, PolicyOptions
 from redax.errors import PersistError
 from redax.files.persist import read_document
 from redax.models.lander_cascade import flight_action, free_flight, side_cost
@@ -22,7 +23,18 @@ from redax.models.lander_model import powers_to_action
 from redax.pipeline.cascade_file import KIND, load_cascade
 from redax.synthesis.controller_files import load_controller
 
-CascadeModel = Mapping[str, Any]
+
+class CascadeModel(TypedDict):
+    """How one model's cascade meets its environment (see `CASCADE_MODELS`)."""
+
+    slow: tuple[int, ...]
+    fast: tuple[int, ...]
+    action_of: ActionOf
+    idle_action: np.ndarray
+    cost: InputCost
+    free_flight: FreeFlight
+
+
 CASCADE_MODELS: dict[str, CascadeModel] = {
     "lunar_lander": {
         "slow": (0, 2, 1, 3),  # px, vx, py, vy of the observation (px, py, vx, vy, theta, omega)
@@ -38,7 +50,8 @@ states (in the outer controller's order, without `r`) and of the fast states, th
 (outer, inner) input pair, the idle action, the inner cost, and the free-flight predictor."""
 
 
-def load_policy(path: str | os.PathLike, **options: Any) -> CascadePolicy | ControllerPolicy:
+def load_policy(path: str | os.PathLike, **options: Unpack[PolicyOptions]
+                ) -> CascadePolicy | ControllerPolicy:
     """The frame-rate policy of a saved cascade, or the policy of a saved controller
     (`options` go to `ControllerPolicy`)."""
     kind = read_document(path).get("kind")
@@ -62,8 +75,10 @@ def load_policy(path: str | os.PathLike, **options: Any) -> CascadePolicy | Cont
     if not meta.get("actions"):
         return ControllerPolicy(controller, **options)
     action_of, cost = table_maps(os.fspath(path), controller, meta["actions"])
-    idle = meta.get("idle")
+    idle = idle_controls(os.fspath(path), meta.get("idle"))
     fallback = action_of(dict(idle)) if idle else None
-    return ControllerPolicy(controller, action_map=action_of, **{
-        "choice": cheapest(cost), "on_outside": "fallback" if idle else "raise",
-        "fallback_action": fallback, **options})
+    kwargs: PolicyOptions = {"choice": cheapest(cost),
+                             "on_outside": "fallback" if idle else "raise",
+                             "fallback_action": fallback}
+    kwargs.update(options)
+    return ControllerPolicy(controller, action_map=action_of, **kwargs)

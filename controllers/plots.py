@@ -8,17 +8,21 @@ successful runs are black, failed ones red, starts orange.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, cast
 
 from controllers.validate import ValidationReport
 from redax import ControllerError, MemorylessController
 from redax.export.plot import plot_set, plot_trajectories
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
 
 def plot_validation(report: ValidationReport, controller: MemorylessController,
                     xvar: str | None = None, yvar: str | None = None,
                     fixed: dict[str, float] | None = None, path: str | None = None,
-                    ax: Any = None, title: str | None = None) -> Any:
+                    ax: Axes | None = None, title: str | None = None) -> Axes:
     """Draw the report's trajectories over the controller's winning set on (xvar, yvar)
     (default: the first two states); save a PNG to `path` when given. Returns the axes."""
     names = list(controller.states)
@@ -35,16 +39,17 @@ def plot_validation(report: ValidationReport, controller: MemorylessController,
                       failures=[f.trajectory for f in report.failures])
     ax.set_title(title or f"{report.successes}/{report.episodes} runs reached the target")
     if path:
-        ax.figure.savefig(path, dpi=120)
+        fig = cast("Figure", ax.figure)  # the axes of a figure (a subfigure's do not save)
+        fig.savefig(path, dpi=120)
         import matplotlib.pyplot as plt
 
-        plt.close(ax.figure)
+        plt.close(fig)
     return ax
 
 
 def plot_landings(report: ValidationReport, pad: tuple[float, float] = (-0.2, 0.2),
-                  ground: float = 0.0, path: str | None = None, ax: Any = None,
-                  title: str | None = None) -> Any:
+                  ground: float = 0.0, path: str | None = None, ax: Axes | None = None,
+                  title: str | None = None) -> Axes:
     """Lunar-lander flights `(px, py)` (the first two state columns) with the ground at
     `py = ground` and the pad drawn; landed runs black, the others red, starts orange; the
     legend counts each termination reason. Save a PNG to `path` when given."""
@@ -70,6 +75,7 @@ def plot_landings(report: ValidationReport, pad: tuple[float, float] = (-0.2, 0.
     ax.text(0.01, 0.01, f"{report.successes}/{report.episodes} succeeded: {counts}",
             transform=ax.transAxes, fontsize=8, va="bottom")
     if path:
-        ax.figure.savefig(path, dpi=120)
-        plt.close(ax.figure)
+        fig = cast("Figure", ax.figure)  # the axes of a figure (a subfigure's do not save)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
     return ax

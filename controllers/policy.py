@@ -40,19 +40,36 @@ import os
 import tempfile
 import weakref
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import SupportsInt, TypedDict, Unpack
 
+import gymnasium
 import numpy as np
+import numpy.typing as npt
 
 from redax import ControllerError, MemorylessController, OutOfDomainError, SizeError, Space
 from redax.synthesis.controller_files import load_controller, save_controller
 
 ObsMap = Mapping[str, int] | Sequence[int] | Callable[[np.ndarray], np.ndarray] | None
-ActionMap = Callable[[Mapping[str, Any]], Any] | None
-Choice = str | Callable[[np.ndarray, list[dict[str, Any]]], Any]
+ActionMap = Callable[[Mapping[str, float]], npt.ArrayLike] | None
+Choice = str | Callable[[np.ndarray, list[dict[str, float]]], SupportsInt | Mapping[str, float]]
+FallbackAction = npt.ArrayLike | Callable[[np.ndarray], npt.ArrayLike] | None
+Tables = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+class PolicyOptions(TypedDict, total=False):
+    """The keyword options of `ControllerPolicy` that `ControllerPolicy.for_env` and
+    `controllers.load_policy` pass on (see the class for their meaning)."""
+
+    choice: Choice
+    seed: int | None
+    on_outside: str
+    fallback_action: FallbackAction
+    max_cells: int
+
 
 # dense tables per controller and cell budget, shared by every policy / shield built on it
-_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_TABLES: weakref.WeakKeyDictionary[MemorylessController, dict[int, Tables]] = \
+    weakref.WeakKeyDictionary()
 
 OUT_OF_DOMAIN = "out_of_domain"
 MAX_FLAT_CELLS = 1 << 62
@@ -84,7 +101,8 @@ class ControllerPolicy:
     def __init__(self, controller: MemorylessController, obs_map: ObsMap = None,
                  action_map: ActionMap = None, *, choice: Choice = "progress",
                  seed: int | None = None, on_outside: str = "raise",
-                 fallback_action: Any = None, action_space: Any = None,
+                 fallback_action: FallbackAction = None,
+                 action_space: gymnasium.spaces.Space | None = None,
                  max_cells: int = 4_000_000) -> None:
         if on_outside not in ("raise", "fallback"):
             raise ControllerError(f"on_outside must be 'raise' or 'fallback', got {on_outside!r}")
@@ -117,12 +135,12 @@ class ControllerPolicy:
         self.dense = self.ncells <= max_cells
         self._cache: dict[int, tuple[int, np.ndarray, int]] = {}
         if self.dense:
-            self._build_tables(max_cells)
-        self.last_info: dict[str, Any] = {}
+            self._build_tables(controller, max_cells)
+        self.last_info: dict[str, object] = {}
 
     @classmethod
-    def for_env(cls, controller: MemorylessController, env: Any, obs_map: ObsMap = None,
-                **options: Any) -> ControllerPolicy:
+    def for_env(cls, controller: MemorylessController, env: gymnasium.Env,
+                obs_map: ObsMap = None, **options: Unpack[PolicyOptions]) -> ControllerPolicy:
         """The policy for `env`: its action space, and the map it declares from controls to
         its actions (`env.unwrapped.action_of_controls`; the control values themselves where
         it declares none). `options` are the constructor's keyword options."""
@@ -130,7 +148,8 @@ class ControllerPolicy:
         return cls(controller, obs_map, declared, action_space=env.action_space, **options)
 
     # ------------------------------------------------------------------ set-up
-    def _map_actions(self, action_map: ActionMap, action_space: Any) -> np.ndarray:
+    def _map_actions(self, action_map: ActionMap, action_space: gymnasium.spaces.Space | None
+                     ) -> np.ndarray:
         rows = []
         for u in self.inputs:
             a = np.array([u[n] for n in self.control_names], dtype=float) if action_map is None \
@@ -174,11 +193,17 @@ class ControllerPolicy:
                 raise ControllerError(f"obs_map lists {len(cols)} indices for {n} states")
         return _Columns(self.state_names, np.array(cols))
 
-    def _key(self, u: Mapping[str, Any]) -> tuple:
+    def _key(self, u: Mapping[str, float]) -> tuple[float, ...]:
         return tuple(u[n] for n in self.control_names)
 
-    def _build_tables(self, max_cells: int) -> None:
-        c = self.controller
+    def _lookup(self) -> MemorylessController:
+        """The controller the BDD lookups go through."""
+        if self.controller is None:
+            raise ControllerError("this copy of the policy holds no controller (a pickled copy "
+                                  "of a dense policy looks up its tables only)")
+        return self.controller
+
+    def _build_tables(self, c: MemorylessController, max_cells: int) -> None:
         per = _TABLES.setdefault(c, {})
         if max_cells not in per:
             level = c.level_table(max_cells).reshape(-1)
@@ -242,7 +267,7 @@ class ControllerPolicy:
         return np.flatnonzero(self._allowed[flat]) if entry[1] is None else entry[1]
 
     def _bdd_entry(self, flat: int) -> tuple[int, np.ndarray, int]:
-        c = self.controller
+        c = self._lookup()
         cell = self.cell_tuple(flat)
         cube = c.state_cube(cell)
         if (c.winning & cube) == c.mgr.false:
@@ -253,14 +278,16 @@ class ControllerPolicy:
         return level, allowed, int(allowed[0]) if len(allowed) else -1
 
     # ------------------------------------------------------------------ decisions
-    def _pick(self, obs_row: np.ndarray, flat: int, entry: tuple) -> int:
-        if self.choice in ("progress", "first"):
+    def _pick(self, obs_row: np.ndarray, flat: int, entry: tuple[int, np.ndarray | None, int]
+              ) -> int:
+        choice = self.choice
+        if isinstance(choice, str) and choice != "random":  # "progress" or "first"
             return entry[2]
         allowed = self._allowed_of(flat, entry)
-        if self.choice == "random":
+        if isinstance(choice, str):  # "random"
             return int(allowed[self.rng.integers(len(allowed))])
         candidates = [dict(self.inputs[j]) for j in allowed]
-        got = self.choice(obs_row, candidates)
+        got = choice(obs_row, candidates)
         if isinstance(got, Mapping):
             key = self._key(got)
             if key not in self._key_of or self._key_of[key] not in allowed:
@@ -286,14 +313,16 @@ class ControllerPolicy:
         fb = self.fallback_action
         return np.array(fb(obs_row) if callable(fb) else fb, dtype=self.actions.dtype).reshape(-1)
 
-    def decide(self, observation: Any) -> tuple[np.ndarray, dict[str, Any]]:
+    def decide(self, observation: npt.ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One observation -> (action, info). `info`: `fallback` (bool), `reason` (None,
         "out_of_domain" or "not_winning"), `level` (-1 outside), `cell` (tuple or None) and
         `input` (the chosen `{u: value}` or None). Batches: use `decide_batch`."""
         obs = np.asarray(observation, dtype=float).reshape(-1)
         flat = self._cell_scalar(obs)
-        entry = (-1, None, -1) if flat < 0 else self._entry(flat)
+        entry: tuple[int, np.ndarray | None, int] = (-1, None, -1) if flat < 0 \
+            else self._entry(flat)
         level = entry[0]
+        info: dict[str, object]
         if level < 0 or entry[2] < 0:
             reason = OUT_OF_DOMAIN if flat < 0 else NOT_WINNING
             action = self._outside(obs, reason, flat)
@@ -307,7 +336,7 @@ class ControllerPolicy:
         self.last_info = info
         return action, info
 
-    def decide_batch(self, observations: Any) -> tuple[np.ndarray, dict[str, Any]]:
+    def decide_batch(self, observations: npt.ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """An `(N, d)` batch -> (`(N, m)` actions, info of arrays: `fallback` (N,) bool,
         `reason` list, `level` (N,), `input_index` (N,) into `inputs`, -1 where none)."""
         obs = np.asarray(observations, dtype=float)
@@ -339,27 +368,30 @@ class ControllerPolicy:
         actions[good] = self.actions[j[good]]
         reasons: list[str | None] = [None] * n
         for r in np.flatnonzero(~good):
-            reasons[r] = OUT_OF_DOMAIN if not inside[r] else NOT_WINNING
-            actions[r] = self._outside(obs[r], reasons[r], int(flat[r]))
-        info = {"fallback": ~good, "reason": reasons, "level": level, "input_index": j}
+            reason = OUT_OF_DOMAIN if not inside[r] else NOT_WINNING
+            reasons[r] = reason
+            actions[r] = self._outside(obs[r], reason, int(flat[r]))
+        info: dict[str, object] = {"fallback": ~good, "reason": reasons, "level": level,
+                                   "input_index": j}
         self.last_info = info
         return actions, info
 
-    def __call__(self, observation: Any) -> np.ndarray:
+    def __call__(self, observation: npt.ArrayLike) -> np.ndarray:
         """The action for one observation `(d,)` or the actions `(N, m)` of a batch `(N, d)`."""
         obs = np.asarray(observation, dtype=float)
         if obs.ndim >= 2:
             return self.decide_batch(obs.reshape(len(obs), -1))[0]
         return self.decide(obs)[0]
 
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+    def predict(self, observation: npt.ArrayLike, state: tuple[np.ndarray, ...] | None = None,
+                episode_start: npt.ArrayLike | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Stable-Baselines3's `predict`: `(action(s), state)`; the policy is memoryless, so
         `state` is returned unchanged, and `choice` (not `deterministic`) decides."""
         return self(observation), state
 
     # ------------------------------------------------------------------ queries
-    def is_winning(self, observation: Any) -> np.ndarray | bool:
+    def is_winning(self, observation: npt.ArrayLike) -> np.ndarray | bool:
         """Whether the cell of an observation (or of each row of a batch) is winning."""
         obs = np.asarray(observation, dtype=float)
         flat, inside = self.cells(obs)
@@ -367,7 +399,7 @@ class ControllerPolicy:
                         for r in range(len(flat))], dtype=bool)
         return win if obs.ndim >= 2 else bool(win[0])
 
-    def allowed_indices(self, observation: Any) -> np.ndarray:
+    def allowed_indices(self, observation: npt.ArrayLike) -> np.ndarray:
         """Indices into `inputs` / `actions` of the inputs allowed at one observation (empty
         outside the winning set or the domain)."""
         flat = self._cell_scalar(np.asarray(observation, dtype=float).reshape(-1))
@@ -377,16 +409,16 @@ class ControllerPolicy:
         return self._allowed_of(flat, entry) if entry[0] >= 0 else np.zeros(0, dtype=np.int64)
 
     # ------------------------------------------------------------------ pickling
-    def __getstate__(self) -> dict[str, Any]:
+    def __getstate__(self) -> dict[str, object]:
         """The policy without its CUDD manager: the dense tables, or the controller as a
         saved bundle (bytes) when lookups go through the BDDs."""
         state = dict(self.__dict__)
         state["controller"] = None
-        state["_bundle"] = None if self.dense else _bundle_of(self.controller)
+        state["_bundle"] = None if self.dense else _bundle_of(self._lookup())
         state["_cache"] = {}
         return state
 
-    def __deepcopy__(self, memo: dict[int, Any]) -> ControllerPolicy:
+    def __deepcopy__(self, memo: dict[int, object]) -> ControllerPolicy:
         """A copy with its own random generator and cache, sharing what never changes: the
         controller, its read-only tables and actions (so Gymnasium's recorded wrapper
         arguments copy in O(1))."""
@@ -397,10 +429,10 @@ class ControllerPolicy:
         new.last_info = {}
         return new
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
+    def __setstate__(self, state: dict[str, object]) -> None:
         bundle = state.pop("_bundle")
         self.__dict__.update(state)
-        if bundle is not None:
+        if isinstance(bundle, bytes):  # None: the dense tables decide
             self.controller = _controller_of(bundle)
 
     def __repr__(self) -> str:

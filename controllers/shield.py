@@ -33,10 +33,11 @@ the ready policy), so `check_env` and `env.spec` take it, and it pickles with it
 
 from __future__ import annotations
 
-from typing import Any
+from typing import SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 
 from controllers.automaton_policy import AutomatonPolicy
 from controllers.policy import ActionMap, ControllerPolicy, ObsMap
@@ -44,7 +45,8 @@ from redax import ControllerError, MemorylessController
 from redax.synthesis.memory import AutomatonController
 
 
-class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class ControllerShield(gym.Wrapper[np.ndarray, np.ndarray | np.int64, np.ndarray, np.ndarray],
+                       gym.utils.RecordConstructorArgs):
     """Wrap `env` so that only actions the controller allows reach it (see the module).
 
     `controller` is a `MemorylessController` (with `obs_map` / `action_map` as for
@@ -52,13 +54,15 @@ class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
     control value's exact action (True) or unchanged (False).
     """
 
-    def __init__(self, env: gym.Env, controller: MemorylessController | ControllerPolicy
+    def __init__(self, env: gym.Env,
+                 controller: MemorylessController | ControllerPolicy
                  | AutomatonController | AutomatonPolicy,
                  obs_map: ObsMap = None, action_map: ActionMap = None, *,
                  discrete: bool = False, on_outside: str = "pass", snap: bool = True) -> None:
         gym.Wrapper.__init__(self, env)
         if on_outside not in ("pass", "raise"):
             raise ControllerError(f"on_outside must be 'pass' or 'raise', got {on_outside!r}")
+        self.policy: ControllerPolicy | AutomatonPolicy
         if isinstance(controller, ControllerPolicy | AutomatonPolicy):
             self.policy = controller
         elif isinstance(controller, AutomatonController):
@@ -84,8 +88,8 @@ class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.interventions = 0
         self.total_interventions = 0
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[Any, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, object] | None = None
+              ) -> tuple[np.ndarray, dict[str, object]]:
         """Reset the environment and the episode's intervention count."""
         obs, info = self.env.reset(seed=seed, options=options)
         self._obs = np.array(obs, dtype=float, copy=True)
@@ -97,16 +101,16 @@ class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
         info["shield"] = {"winning": bool(len(self.policy.allowed_indices(self._obs)))}
         return obs, info
 
-    def shielded(self, action: Any) -> tuple[np.ndarray, dict[str, Any]]:
+    def shielded(self, action: npt.ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """The action the shield applies for a proposed one, and the record of the decision."""
         if self._obs is None:
             raise ControllerError("call reset() before step()")
         acts = self.policy.actions
         if self.discrete:
-            j = int(action)
+            j = int(np.asarray(action))
             if not 0 <= j < len(acts):
                 raise ControllerError(f"action {action!r} is not an input index 0..{len(acts) - 1}")
-            proposed: Any = j
+            proposed: int | np.ndarray = j
             target = acts[j]
         else:
             target = np.asarray(action, dtype=float).reshape(-1)
@@ -136,7 +140,8 @@ class ControllerShield(gym.Wrapper, gym.utils.RecordConstructorArgs):
         """The index of the candidate action nearest to `action` (scaled by the bounds)."""
         return int(np.argmin(np.sum(((candidates - action) / self._scale) ** 2, axis=1)))
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: npt.ArrayLike
+             ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, object]]:
         """Apply the shielded action; `info["shield"]` records the decision."""
         applied, record = self.shielded(action)
         obs, reward, terminated, truncated, info = self.env.step(applied.astype(self._dtype))

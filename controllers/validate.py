@@ -13,16 +13,23 @@ succeeds when it terminates with `info["success"]`. For a sound reach controller
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
+import gymnasium
 import numpy as np
+import numpy.typing as npt
 from tqdm.auto import tqdm
 
 from redax import ControllerError, MemorylessController, RedaxError
+from redax.core.bdd import Node
+from redax.synthesis.memory import AutomatonController
 
-Success = Callable[[np.ndarray, bool, bool, dict[str, Any]], bool]
+Policy = Callable[[np.ndarray], npt.ArrayLike]
+"""`policy(observation) -> action`: a `ControllerPolicy`, `CascadePolicy`, any callable."""
+Reached = Callable[[Mapping[str, object]], bool]
+"""`reached(info)`: an environment step's info says the controller's target was reached."""
+Success = Callable[[np.ndarray, bool, bool, Mapping[str, object]], bool]
 """`success(trajectory, terminated, truncated, info)`: did a run succeed (for tasks whose
 environment sets no `info["success"]`)."""
 
@@ -80,7 +87,7 @@ class ValidationReport:
                 f"all_met_spec={self.all_met_spec}")
 
 
-def sample_winning(controller: MemorylessController, n: int,
+def sample_winning(controller: MemorylessController | AutomatonController, n: int,
                    rng: np.random.Generator | int | None = None, min_level: int | None = None
                    ) -> np.ndarray:
     """`n` state points `(n, n_states)`, each uniform in a cell drawn uniformly from the
@@ -100,9 +107,9 @@ def sample_winning(controller: MemorylessController, n: int,
                               "nothing to sample")
     order = sorted(controller.state_bits, key=mgr.level_of)
     # the cofactors along any path depend only on the bits chosen so far: memoize the counts
-    counts: dict[tuple[Any, int], int] = {}
+    counts: dict[tuple[Node, int], int] = {}
 
-    def count(u: Any, k: int) -> int:
+    def count(u: Node, k: int) -> int:
         got = counts.get((u, k))
         if got is None:
             got = counts[u, k] = mgr.count(u, len(order) - k)
@@ -110,7 +117,8 @@ def sample_winning(controller: MemorylessController, n: int,
 
     points = np.empty((n, len(controller.states)))
     for r in range(n):
-        u, bits = win, {}
+        u = win
+        bits: dict[str, bool] = {}
         for k, b in enumerate(order):
             lo, hi = mgr.let({b: False}, u), mgr.let({b: True}, u)
             c0, c1 = count(lo, k + 1), count(hi, k + 1)
@@ -125,7 +133,7 @@ def sample_winning(controller: MemorylessController, n: int,
     return points
 
 
-def _start_level(policy: Any, obs: Any) -> int:
+def _start_level(policy: object, obs: object) -> int:
     """0 where a policy with memory (no `controller`) says its start `is_winning`, else -1."""
     is_winning = getattr(policy, "is_winning", None)
     return 0 if is_winning is not None and is_winning(obs) else -1
@@ -135,19 +143,19 @@ def _level(controller: MemorylessController | None, point: np.ndarray) -> int:
     if controller is None:
         return -1
     try:
-        cell = controller.cell(point)
+        cell = controller.cell(point.tolist())
     except RedaxError:
         return -1
     return controller.level(cell) if controller.is_winning(cell) else -1
 
 
-def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
+def validate(env: gymnasium.Env, policy: Policy,
              initial_states: Sequence[Sequence[float]] | np.ndarray | None = None,
              episodes: int = 100, max_steps: int | None = None, seed: int | None = 0,
              winning: MemorylessController | None = None,
              to_env_state: Callable[[np.ndarray], np.ndarray] | None = None,
              from_target: bool = False, progress: bool = False,
-             reached: Callable[[dict[str, Any]], bool] | None = None,
+             reached: Reached | None = None,
              success: Success | None = None) -> ValidationReport:
     """Run `policy` in closed loop on `env` (a Gymnasium environment) and report.
 
@@ -190,7 +198,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     return report
 
 
-def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
+def validate_from_reset(env: gymnasium.Env, policy: Policy,
                         episodes: int = 1000, seed: int = 0,
                         winning: MemorylessController | None = None,
                         obs_to_state: Callable[[np.ndarray], np.ndarray] | None = None,
@@ -242,8 +250,8 @@ class _Run:
     success: bool
 
 
-def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap: int,
-             strict: bool, reached: Callable[[dict[str, Any]], bool] | None = None,
+def _episode(env: gymnasium.Env, policy: Policy, obs: np.ndarray, cap: int,
+             strict: bool, reached: Reached | None = None,
              success: Success | None = None) -> _Run:
     """One closed-loop run from `obs`. `strict`: a fallback decision of the policy before the
     target was reached (level 0, or `reached(info)`) marks the run failed (it left the winning
@@ -284,7 +292,7 @@ def _episode(env: Any, policy: Callable[[np.ndarray], np.ndarray], obs: Any, cap
 
 
 def _record(report: ValidationReport, ep: int, start: np.ndarray, level: int, run: _Run,
-            env: Any) -> None:
+            env: gymnasium.Env) -> None:
     report.trajectories.append(run.trajectory)
     report.steps.append(run.steps)
     report.reasons.append(run.reason)

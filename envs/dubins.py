@@ -23,10 +23,10 @@ this environment's action), which ``controllers.ControllerPolicy.for_env`` reads
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 
 from envs.errors import EnvInputError
@@ -95,7 +95,7 @@ def _in_boxes(point: np.ndarray, boxes: np.ndarray) -> bool:
     return bool(np.any(np.all(inside, axis=1)))
 
 
-class DubinsEnv(FrameRendering, gym.Env):
+class DubinsEnv(FrameRendering, gym.Env[np.ndarray, np.ndarray]):
     """Gymnasium environment ``redax/Dubins-v0``: reach a target box, avoiding obstacles.
 
     ## Description
@@ -162,13 +162,15 @@ class DubinsEnv(FrameRendering, gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
     render_title = "redax/Dubins-v0"
+    action_space: spaces.Box
+    observation_space: spaces.Box
 
     def __init__(
         self,
         render_mode: str | None = None,
         target: Sequence[Sequence[float]] | np.ndarray | None = ((-0.4, 0.4), (-0.4, 0.4)),
         obstacles: Sequence[Sequence[Sequence[float]]] = (),
-        initial_state: Sequence[Sequence[float]] | Callable[[np.random.Generator], Any]
+        initial_state: Sequence[Sequence[float]] | Callable[[np.random.Generator], npt.ArrayLike]
         | None = None,
         physical_actions: bool = False,
         length: float = LENGTH,
@@ -188,7 +190,7 @@ class DubinsEnv(FrameRendering, gym.Env):
             [_box(f"obstacles[{i}]", ob, 2) for i, ob in enumerate(obstacles)]
         ).reshape(-1, 2, 2)
         self._initial_box: np.ndarray | None = None
-        self._initial_fn: Callable[[np.random.Generator], Any] | None = None
+        self._initial_fn: Callable[[np.random.Generator], npt.ArrayLike] | None = None
         if callable(initial_state):
             self._initial_fn = initial_state
         elif initial_state is not None:
@@ -227,8 +229,8 @@ class DubinsEnv(FrameRendering, gym.Env):
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+        self, *, seed: int | None = None, options: dict[str, object] | None = None
+    ) -> tuple[np.ndarray, dict[str, object]]:
         """Start an episode from ``options["state"]`` or from the initial-state distribution."""
         super().reset(seed=seed)
         if options is not None and options.get("state") is not None:
@@ -241,7 +243,7 @@ class DubinsEnv(FrameRendering, gym.Env):
             self.render()
         return state.copy(), self._info(None)
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, object]]:
         """Apply one action; see the class docstring for termination and reward."""
         act = self._checked_action(action)
         control = act if self.physical_actions else self.action_to_control(act)
@@ -258,7 +260,7 @@ class DubinsEnv(FrameRendering, gym.Env):
         return self._state.copy(), reward, reason is not None, False, self._info(reason)
 
     # -- helpers -------------------------------------------------------------------------
-    def _info(self, reason: str | None) -> dict[str, Any]:
+    def _info(self, reason: str | None) -> dict[str, object]:
         return {"success": reason == "target", "reason": reason}
 
     def _termination_reason(self, state: np.ndarray) -> str | None:

@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
+import pymunk
 from gymnasium import spaces
 
 from envs import lander_physics as lp
@@ -98,12 +99,12 @@ class LanderSimulator:
         self._rng = np.random.default_rng(seed)
         self._local = threading.local()
 
-    def __getstate__(self) -> dict[str, Any]:
+    def __getstate__(self) -> dict[str, object]:
         state = self.__dict__.copy()
         del state["_local"]  # pymunk spaces are a cache, rebuilt on demand
         return state
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
+    def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
         self._local = threading.local()
 
@@ -170,7 +171,7 @@ def _box(name: str, value: object) -> np.ndarray:
     return arr
 
 
-class LunarLanderEnv(FrameRendering, gym.Env):
+class LunarLanderEnv(FrameRendering, gym.Env[np.ndarray, np.ndarray]):
     """Gymnasium environment ``redax/LunarLander-v0`` (pymunk physics, flat ground, pad at 0).
 
     ## Description
@@ -254,13 +255,15 @@ class LunarLanderEnv(FrameRendering, gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": lp.FPS}
     render_title = "redax/LunarLander-v0"
+    action_space: spaces.Box
+    observation_space: spaces.Box
 
     def __init__(
         self,
         render_mode: str | None = None,
         region: Sequence[Sequence[float]] | np.ndarray = REGION,
         target: Sequence[Sequence[float]] | np.ndarray | None = None,
-        initial_state: Sequence[Sequence[float]] | Callable[[np.random.Generator], Any]
+        initial_state: Sequence[Sequence[float]] | Callable[[np.random.Generator], npt.ArrayLike]
         | None = None,
         engine_noise: float = 0.0,
         max_landing_speed: float = 0.5,
@@ -277,7 +280,7 @@ class LunarLanderEnv(FrameRendering, gym.Env):
         self.render_mode = render_mode
         self.region = _box("region", region)
         self.target = None if target is None else _box("target", target)
-        self._initial_fn: Callable[[np.random.Generator], Any] | None = None
+        self._initial_fn: Callable[[np.random.Generator], npt.ArrayLike] | None = None
         self._initial_box = DEFAULT_INITIAL
         if callable(initial_state):
             self._initial_fn = initial_state
@@ -302,8 +305,8 @@ class LunarLanderEnv(FrameRendering, gym.Env):
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+        self, *, seed: int | None = None, options: dict[str, object] | None = None
+    ) -> tuple[np.ndarray, dict[str, object]]:
         """Start from ``options["state"]`` or a draw from the initial-state distribution."""
         super().reset(seed=seed)
         if options is not None and options.get("state") is not None:
@@ -328,7 +331,7 @@ class LunarLanderEnv(FrameRendering, gym.Env):
             self.render()
         return state.copy(), info
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, object]]:
         """Advance one frame under ``action = (main, lateral)``."""
         act = self._checked_action(action)
         before = self._state
@@ -366,7 +369,7 @@ class LunarLanderEnv(FrameRendering, gym.Env):
         touching: set[int] = set()
         points: list[float] = []
 
-        def visit(arbiter: Any) -> None:
+        def visit(arbiter: pymunk.Arbiter) -> None:
             pts = arbiter.contact_point_set.points
             if not pts:
                 return
@@ -402,7 +405,7 @@ class LunarLanderEnv(FrameRendering, gym.Env):
         return None
 
     def _info(self, reason: str | None, legs: tuple[bool, bool], hull: bool,
-              m_power: float, s_power: float) -> dict[str, Any]:
+              m_power: float, s_power: float) -> dict[str, object]:
         return {"success": reason in ("landed", "target"), "reason": reason,
                 "leg_contact": legs, "hull_contact": hull, "touched": self._touching,
                 "main_power": m_power, "side_power": s_power}

@@ -42,8 +42,8 @@ class Canvas:
         v = (self._y1 - pts[:, 1]) * self._sy
         return list(zip(u.tolist(), v.tolist(), strict=True))
 
-    def box(self, xr: Sequence[float], yr: Sequence[float], fill: Color | None,
-            outline: Color | None = None) -> None:
+    def box(self, xr: Sequence[float] | np.ndarray, yr: Sequence[float] | np.ndarray,
+            fill: Color | None, outline: Color | None = None) -> None:
         """Draw the axis-aligned box ``xr x yr``."""
         (u0, v0), (u1, v1) = self.to_pixels(np.array([[xr[0], yr[1]], [xr[1], yr[0]]]))
         self.draw.rectangle((u0, v0, u1, v1), fill=fill, outline=outline)

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import NoReturn
 
 from envs import EnvInputError
 from redax.errors import RedaxError
+from redax_cli.jsondata import number, section
 from redax_cli.outdir import OutputFolder
 
 EXIT_MEMORY = 4
@@ -30,7 +31,7 @@ def memory_message(args: argparse.Namespace, what: str) -> str:
 
 
 def stop(folder: OutputFolder, code: int, message: str, saved: list[str],
-         resume: str | None) -> None:
+         resume: str | None) -> NoReturn:
     """Publish what the run has (a partial result: no summary.json), say what and where it is
     on stderr, and exit with `code`."""
     folder.publish()
@@ -43,13 +44,13 @@ def stop(folder: OutputFolder, code: int, message: str, saved: list[str],
     raise SystemExit(code)
 
 
-def exit_code(summary: dict[str, Any], require_success: float | None) -> int:
+def exit_code(summary: Mapping[str, object], require_success: float | None) -> int:
     """Non-zero when nothing was won or the closed loop fell short of `require_success`."""
-    if summary["winning_states"] <= summary["target_states"]:
+    if number(summary["winning_states"]) <= number(summary["target_states"]):
         print("FAILED: the winning set is no larger than the target", file=sys.stderr)
         return 2
-    rate = summary["closed_loop"]["success_rate"]
-    if require_success is not None and rate < require_success:
+    rate = section(summary["closed_loop"])["success_rate"]
+    if require_success is not None and number(rate) < require_success:
         print(f"FAILED: closed-loop success rate {rate:.3f} < required {require_success}",
               file=sys.stderr)
         return 3
@@ -73,3 +74,4 @@ def run_main(main: Callable[[], int]) -> int:
     except MemoryError as exc:  # numpy: CUDD's cap is handled where it can be hit
         print(f"error: out of memory: {exc} Use fewer bits (or a smaller grid).",
               file=sys.stderr)
+        return EXIT_MEMORY

@@ -6,21 +6,40 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import gymnasium
 import numpy as np
 
-from controllers import ControllerPolicy, HoldAction, validate, validate_from_reset
+from controllers import (
+    ControllerPolicy,
+    HoldAction,
+    ValidationReport,
+    validate,
+    validate_from_reset,
+)
 from controllers.gym_simulator import GymSimulator
 from controllers.gym_tasks import ScalarAction, SetStateOnReset
+from controllers.validate import Success
 from redax.abstraction.overapprox import Empirical
 from redax.abstraction.parallel import KINDS
-from redax.pipeline.system import BlackBox, Enclosure, synthesize_controller
+from redax.core.interval import Interval
+from redax.core.types import JSONObject
+from redax.errors import SynthesisError
+from redax.pipeline.system import (
+    BlackBox,
+    Control,
+    Enclosure,
+    Objective,
+    Solution,
+    State,
+    synthesize_controller,
+)
+from redax.synthesis.controller import MemorylessController
 from redax.synthesis.controller_files import save_controller
 from redax_cli.flags import real, whole
+from redax_cli.jsondata import section
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import closed_loop_summary, from_reset_summary
 
@@ -32,18 +51,18 @@ class GymTask:
     (`action`), the controls outside the winning set (`idle`), its success rule, a figure."""
 
     env_id: str
-    states: list[Any]
-    controls: list[Any]
-    objective: Any
-    box: Callable[..., Any]
+    states: list[State]
+    controls: list[Control]
+    objective: Objective
+    box: Callable[[Interval, np.ndarray], Interval]
     obs_to_state: Callable[[np.ndarray], np.ndarray]
-    action: Callable[[dict[str, float]], np.ndarray]
+    action: Callable[[Mapping[str, float]], np.ndarray]
     idle: dict[str, float]
-    success: Any
+    success: Success
     period: int = 1
     measurement: float = 1e-6
-    figure: Callable[..., None] | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    figure: Callable[[OutputFolder, Solution, ValidationReport], None] | None = None
+    extra: JSONObject = field(default_factory=dict)
 
 
 def task_parser(doc: str, out: str, bits: int, period: int) -> argparse.ArgumentParser:
@@ -82,10 +101,10 @@ def task_main(p: argparse.ArgumentParser, make_task: Callable[[argparse.Namespac
     from the environment's resets succeeded."""
     args = p.parse_args(argv)
     summary = run_task(make_task(args), args)
-    return 0 if summary["from_reset"]["successes"] else 3
+    return 0 if section(summary["from_reset"])["successes"] else 3
 
 
-def dynamics_of(task: GymTask, args: argparse.Namespace) -> Any:
+def dynamics_of(task: GymTask, args: argparse.Namespace) -> Enclosure | BlackBox:
     """The sound enclosure of the model, or the environment sampled as a black box."""
     if args.overapprox == "sound":
         return Enclosure(task.box, measurement=task.measurement)
@@ -97,14 +116,14 @@ def dynamics_of(task: GymTask, args: argparse.Namespace) -> Any:
     return BlackBox(sim, Empirical(k=4, axes=2, margin=args.margin))
 
 
-def run_task(task: GymTask, args: argparse.Namespace) -> dict[str, Any]:
+def run_task(task: GymTask, args: argparse.Namespace) -> JSONObject:
     """Synthesize, save, fly from resets; writes summary.json (and figures) into `args.out`."""
     with OutputFolder(args.out) as folder:
         sol = synthesize_controller(task.states, task.controls, dynamics_of(task, args),
                                     task.objective, period=task.period, name=task.env_id,
                                     executor=args.executor, progress=not args.no_progress,
                                     env_id=task.env_id, idle=task.idle, action_of=task.action)
-        save_controller(folder.path("controller.redax"), sol.controller, system=task.env_id,
+        save_controller(folder.path("controller.redax"), _controller(task, sol), system=task.env_id,
                         env_id=task.env_id, period=task.period, idle=task.idle,
                         sound=sol.sound, game_steps=sol.game.steps)
         env = held(task, gymnasium.make(task.env_id))
@@ -135,18 +154,26 @@ def held(task: GymTask, env: gymnasium.Env) -> gymnasium.Env:
     return HoldAction(env, task.period) if task.period > 1 else env
 
 
-def policy_of(task: GymTask, sol: Any, env: gymnasium.Env) -> Any:
+def policy_of(task: GymTask, sol: Solution, env: gymnasium.Env
+              ) -> ControllerPolicy | ScalarAction:
     """The controller as a policy for `env`: observations to states, controls to actions, the
     idle controls outside the winning set (an int action for a `Discrete` space)."""
     discrete = isinstance(env.action_space, gymnasium.spaces.Discrete)
-    policy: Any = ControllerPolicy(
-        sol.controller, obs_map=task.obs_to_state, action_map=task.action,
+    policy = ControllerPolicy(
+        _controller(task, sol), obs_map=task.obs_to_state, action_map=task.action,
         action_space=None if discrete else env.action_space, on_outside="fallback",
         fallback_action=task.action(task.idle))
     return ScalarAction(policy) if discrete else policy
 
 
-def summary_of(task: GymTask, sol: Any, report: Any, from_winning: Any) -> dict[str, Any]:
+def _controller(task: GymTask, sol: Solution) -> MemorylessController:
+    if sol.controller is None:
+        raise SynthesisError(f"the game on {task.env_id} gave no controller ({sol.game.reason})")
+    return sol.controller
+
+
+def summary_of(task: GymTask, sol: Solution, report: ValidationReport,
+               from_winning: ValidationReport) -> JSONObject:
     """The summary: the task, the abstraction, the games, the seconds, the runs from random
     winning states (`closed_loop`) and from reset (`from_reset`)."""
     prob = sol.problem

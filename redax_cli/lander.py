@@ -20,10 +20,14 @@ trajectories.png, landings.png, trace.png.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
 
 from controllers import plot_landings, plot_validation
 from envs import LanderSimulator, paper_to_action
+from redax.abstraction.build import System
+from redax.abstraction.overapprox import OverApproximator
 from redax.abstraction.samplers import Exhaustive, ShiftedGrids
+from redax.errors import SynthesisError
 from redax.export.plot import plot_slices, plot_trace
 from redax.models.lander import (
     LANDER_PRESETS,
@@ -32,13 +36,14 @@ from redax.models.lander import (
     lander_problem,
     lander_sound,
 )
+from redax.pipeline.problem import Problem
 from redax.pipeline.stages import node_schedule
 from redax_cli.exits import exit_code
 from redax_cli.flags import real, whole
 from redax_cli.lander_cascade import print_cascade, run_cascade
 from redax_cli.options import add_common_flags
 from redax_cli.outdir import OutputFolder
-from redax_cli.run import synthesize_then_rollout
+from redax_cli.run import Run, synthesize_then_rollout
 from redax_cli.summary import print_summary, summary_of, write_summary
 
 MONOLITHIC_ONLY = ("preset", "period", "overapprox", "sampler", "k", "relative_margin", "pre",
@@ -118,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
     """Synthesize, validate and write the results into `folder`; the exit code."""
+    summary: Mapping[str, object]
     if args.design == "cascade":
         summary = run_cascade(args, folder)
         write_summary(folder, summary)
@@ -125,6 +131,8 @@ def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
         return exit_code(summary, args.require_success)
     problem = lander_problem(paper_to_action, args.preset, args.period)
     sampler = ShiftedGrids() if args.sampler == "shifted" else Exhaustive()
+    system: System
+    overapprox: OverApproximator
     if args.overapprox == "sound":
         system, overapprox = lander_model(), lander_sound()
     else:
@@ -153,7 +161,7 @@ def run_into(args: argparse.Namespace, folder: OutputFolder) -> int:
     return exit_code(summary, args.require_success)
 
 
-def figures(folder: OutputFolder, problem, run) -> None:
+def figures(folder: OutputFolder, problem: Problem, run: Run) -> None:
     """Winning-set slices, trajectories from the winning set and from resets, the game trace."""
     names = ("winning_set.png", "trajectories.png", "landings.png", "trace.png")
     paths = [folder.path(n) for n in names]
@@ -161,6 +169,8 @@ def figures(folder: OutputFolder, problem, run) -> None:
     plot_slices(result.winning, "px", "py", "vy", [-0.3, -0.1, 0.0],
                 target=problem.target(), path=paths[0],
                 fixed={"vx": 0.0, "theta": 0.0, "omega": 0.0})
+    if result.controller is None:  # synthesize_then_rollout refuses such a result
+        raise SynthesisError(f"the game gave no controller ({result.reason})")
     plot_validation(run.report, result.controller, "px", "py", path=paths[1])
     if run.from_reset is not None:
         plot_landings(run.from_reset, path=paths[2],

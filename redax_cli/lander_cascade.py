@@ -12,7 +12,7 @@ first flight from a reset).
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -22,7 +22,9 @@ from controllers.closed_loop import make_env
 from controllers.gym_tasks import StatesInTurn
 from controllers.load import load_policy
 from controllers.validate import ValidationReport
+from envs import LunarLanderEnv
 from redax.core.bdd import Manager
+from redax.core.types import JSONObject
 from redax.export.plot import plot_trace
 from redax.models.lander_cascade import (
     CONTACT_HEIGHT,
@@ -32,6 +34,7 @@ from redax.models.lander_cascade import (
 )
 from redax.pipeline.cascade_file import save_cascade
 from redax_cli.exits import EXIT_INTERRUPTED, stop
+from redax_cli.jsondata import section
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import closed_loop_summary, from_reset_summary
 
@@ -52,22 +55,23 @@ ASSUMPTIONS = [
 ]
 
 
-def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, Any]:
+def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, object]:
     """Synthesize, save, load back and fly the cascade into `folder`; the summary (the caller
     writes it)."""
     progress = not args.no_progress
     mgr = Manager()
     cascade = synthesize_lander_cascade(mgr=mgr, steps=args.steps, progress=progress)
     game = cascade.game
-    env_kwargs = {"engine_noise": args.engine_noise}
-    meta = {"model": "lunar_lander", "env_id": ENV_ID, "env_kwargs": env_kwargs,
-            "guarantee": GUARANTEE, "assumptions": ASSUMPTIONS, "game_steps": game.steps,
-            "fixed_point": game.fixed_point}
+    env_kwargs: JSONObject = {"engine_noise": args.engine_noise}
+    meta: JSONObject = {"model": "lunar_lander", "env_id": ENV_ID, "env_kwargs": env_kwargs,
+                        "guarantee": GUARANTEE, "assumptions": list(ASSUMPTIONS),
+                        "game_steps": game.steps, "fixed_point": game.fixed_point}
     path = folder.path("controller.redax")
-    if game.controller is None:
+    controller = game.controller
+    if controller is None:
         stop(folder, EXIT_INTERRUPTED, f"the outer game stopped without a controller "
              f"({game.reason})", [], None)
-    save_cascade(path, game.controller, cascade.inner, **meta)
+    save_cascade(path, controller, cascade.inner, **meta)
     if game.interrupted:
         stop(folder, EXIT_INTERRUPTED, f"interrupted: the outer game is partial ({game.steps} "
              "complete iterations; the saved cascade is sound on its winning set)",
@@ -77,7 +81,10 @@ def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, Any
     env = make_env(ENV_ID, env_kwargs)
     from_reset = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,
                                      progress=progress) if args.reset_episodes else None
-    starts = policy.winning_starts(args.episodes, args.seed, within=env.unwrapped.region)
+    lander = env.unwrapped
+    if not isinstance(lander, LunarLanderEnv):  # ENV_ID names one
+        raise TypeError(f"{ENV_ID} made a {type(lander).__name__}")
+    starts = policy.winning_starts(args.episodes, args.seed, within=lander.region)
     from_winning = None
     if len(starts):
         env_w = make_env(ENV_ID, {**env_kwargs, "initial_state": StatesInTurn(starts)})
@@ -91,8 +98,10 @@ def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, Any
 
 
 def cascade_summary(cascade: LanderCascade, from_reset: ValidationReport | None,
-                    from_winning: ValidationReport | None, mgr: Manager) -> dict[str, Any]:
-    """The summary of a cascade run (the keys every summary has, plus the two loops)."""
+                    from_winning: ValidationReport | None, mgr: Manager
+                    ) -> dict[str, object]:
+    """The summary of a cascade run (the keys every summary has, plus the two loops; the
+    tubes and boxes as tuples, which `write_summary` writes as lists)."""
     game, problem, inner = cascade.game, cascade.problem, cascade.inner
     sec = cascade.seconds
     trace = game.trace
@@ -161,9 +170,10 @@ def plot_attitude(report: ValidationReport, cascade: LanderCascade, path: str,
     plt.close(fig)
 
 
-def print_cascade(summary: dict[str, Any], files: list[str]) -> None:
+def print_cascade(summary: Mapping[str, object], files: list[str]) -> None:
     """The one-screen text summary of a cascade run."""
-    inner, fr, cl = summary["inner"], summary["from_reset"], summary["closed_loop"]
+    inner, fr = section(summary["inner"]), summary["from_reset"]
+    cl = section(summary["closed_loop"])
     lines = [
         "system               lunar_lander (cascade: inner attitude, outer descent)",
         f"guarantee            {summary['guarantee']}",
@@ -179,6 +189,7 @@ def print_cascade(summary: dict[str, Any], files: list[str]) -> None:
         f"from winning states  {cl['successes']}/{cl['episodes']} landed",
     ]
     if fr:
+        fr = section(fr)
         lines.append(f"from env.reset()     {fr['successes']}/{fr['episodes']} landed, "
                      f"{fr['winning_starts']} started in the winning set; {fr['reasons']}")
     lines.append("files                " + ", ".join(files))

@@ -15,6 +15,7 @@ import argparse
 import numpy as np
 
 from controllers.gym_tasks import terminated_success
+from controllers.validate import ValidationReport
 from redax.models.classic import (
     CAR_GOAL_POSITION,
     CAR_MAX_POSITION,
@@ -22,8 +23,10 @@ from redax.models.classic import (
     CAR_MIN_POSITION,
     mountain_car_box,
 )
-from redax.pipeline.system import Control, Reach, State
+from redax.pipeline.system import Control, Reach, Solution, State
 from redax_cli.gym_task import GymTask, task_main, task_parser
+from redax_cli.jsondata import plain
+from redax_cli.outdir import OutputFolder
 
 
 def task(args: argparse.Namespace) -> GymTask:
@@ -37,10 +40,10 @@ def task(args: argparse.Namespace) -> GymTask:
         obs_to_state=lambda obs: np.asarray(obs, dtype=float),
         action=lambda c: np.array([round(c["action"])]), idle={"action": 1},
         success=terminated_success, period=args.period, figure=figures,
-        extra={"flag": flag})
+        extra={"flag": plain(flag)})
 
 
-def figures(folder, sol, report) -> None:
+def figures(folder: OutputFolder, sol: Solution, report: ValidationReport) -> None:
     """The winning set over (position, velocity), and 20 runs from reset over it."""
     from redax.export.plot import _pyplot, plot_set
 

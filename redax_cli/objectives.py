@@ -11,24 +11,26 @@ their box; obstacles are labels of every cell meeting the closed box (widened by
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
-import gymnasium
 import numpy as np
 
 import envs
-from controllers import AutomatonPolicy, plot_automaton_runs, run_automaton
+from controllers import AutomatonPolicy, AutomatonReport, plot_automaton_runs, run_automaton
+from controllers.closed_loop import make_env
 from redax import Manager
 from redax.abstraction.samplers import Exhaustive
+from redax.core.types import JSONObject
+from redax.errors import SynthesisError
 from redax.export.plot import plot_trace
 from redax.models.dubins import dubins_problem, dubins_sound
+from redax.pipeline.problem import Problem
 from redax.pipeline.stages import abstract_problem, predecessor
 from redax.synthesis.automaton import Automaton
 from redax.synthesis.controller_files import save_automaton_controller
 from redax.synthesis.objectives import ObjectiveResult, solve
-from redax.synthesis.product import declare_automaton, obstacle
+from redax.synthesis.product import Label, declare_automaton, obstacle
 from redax_cli.outdir import OutputFolder
 from redax_cli.run import Stopwatch
 
@@ -59,9 +61,9 @@ class ObjectiveRun:
     automaton: Automaton
     regions: dict[str, Box2]
     obstacles: list[Box2]
-    problem: Any
+    problem: Problem
     result: ObjectiveResult
-    report: Any
+    report: AutomatonReport
     watch: Stopwatch
     folder: OutputFolder
 
@@ -78,20 +80,20 @@ def synthesize_then_rollout(args: argparse.Namespace, folder: OutputFolder,
     with watch.time("abstraction"):
         comps = abstract_problem(problem, envs.DubinsSimulator(), Exhaustive(), dubins_sound(),
                                  progress=progress)
-    labels: dict[str, Any] = {n: {"px": b[0], "py": b[1]} for n, b in regions.items()}
+    labels: dict[str, Label] = {n: {"px": b[0], "py": b[1]} for n, b in regions.items()}
     labels.update({n: obstacle(mgr, problem.states, {"px": b[0], "py": b[1]}, problem.bits)
                    for n, b in obstacles.items()})
     with watch.time("synthesis"):
         result = solve(predecessor(problem, comps), automaton, labels, progress=progress)
     if result.controller is None:
         raise SystemExit(f"FAILED: the game gave no controller ({result.game.reason})")
-    env_kwargs = {"physical_actions": True, "target": None,
-                  "obstacles": [[list(a), list(b)] for a, b in obstacles.values()]}
+    env_kwargs: JSONObject = {"physical_actions": True, "target": None,
+                              "obstacles": [[list(a), list(b)] for a, b in obstacles.values()]}
     save_automaton_controller(folder.path("controller.redax"), result.controller,
                               system="dubins", env_id=problem.env_id, env_kwargs=env_kwargs,
                               regions=regions, obstacles=obstacles,
                               game_steps=result.game.steps)
-    env = gymnasium.make(problem.env_id, max_episode_steps=args.max_steps + 1, **env_kwargs)
+    env = make_env(problem.env_id, env_kwargs, max_episode_steps=args.max_steps + 1)
     policy = AutomatonPolicy(result.controller, action_map=problem.action_of,
                              action_space=env.action_space, max_cells=1 << 24)
     with watch.time("rollout"):
@@ -128,8 +130,9 @@ def obstacle_hits(run: ObjectiveRun) -> int:
     return hits
 
 
-def summary_of(run: ObjectiveRun, closed_loop: dict[str, Any]) -> dict[str, Any]:
-    """The keys both `summary.json` files have."""
+def summary_of(run: ObjectiveRun, closed_loop: Mapping[str, object]) -> dict[str, object]:
+    """The keys both `summary.json` files have (the boxes as tuples, which `write_summary`
+    writes as lists)."""
     game, problem = run.result.game, run.problem
     reasons: dict[str, int] = {}
     for r in run.report.reasons:
@@ -156,7 +159,10 @@ def summary_of(run: ObjectiveRun, closed_loop: dict[str, Any]) -> dict[str, Any]
 def figures(run: ObjectiveRun, title: str, name: str) -> list[str]:
     """The runs over the labelled regions and the game trace (staged in the run's folder)."""
     paths = [run.folder.path(n) for n in (f"{name}.png", "trace.png")]
-    plot_automaton_runs(run.report, run.result.controller, run.regions, run.obstacles,
+    controller = run.result.controller
+    if controller is None:
+        raise SynthesisError(f"the game gave no controller ({run.result.game.reason})")
+    plot_automaton_runs(run.report, controller, run.regions, run.obstacles,
                         path=paths[0], title=title)
     trace = run.result.game.trace
     plot_trace([r.states for r in trace], [r.nodes for r in trace], path=paths[1],

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from redax.abstraction.parallel import KINDS
+from redax.core.types import JSONObject
 from redax.errors import PersistError
 from redax.files.checkpoint import checkpoint_config
 from redax_cli.exits import EXIT_MEMORY
 from redax_cli.flags import not_a_folder, out_folder, real, whole
-from redax_cli.jsondata import plain
+from redax_cli.jsondata import block, plain
 
 CHECKPOINT_SHARE = 0.05
 """At most this fraction of a run's time goes into periodic checkpoint saves."""
@@ -80,12 +80,12 @@ def add_common_flags(parser: argparse.ArgumentParser, default_out: str) -> None:
                         help="skip the PNG figures (faster)")
 
 
-def run_config(args: argparse.Namespace) -> dict[str, Any]:
+def run_config(args: argparse.Namespace) -> JSONObject:
     """The flags that determine a run's result (recorded in its checkpoints), as JSON data."""
-    return plain({k: v for k, v in sorted(vars(args).items()) if k not in RUN_ONLY})
+    return block(plain({k: v for k, v in sorted(vars(args).items()) if k not in RUN_ONLY}))
 
 
-def check_resume(args: argparse.Namespace, config: dict[str, Any]) -> None:
+def check_resume(args: argparse.Namespace, config: JSONObject) -> None:
     """Refuse `--resume FILE` when FILE was saved by a run with other flags, naming them."""
     saved = checkpoint_config(args.resume)
     diff = [k for k in config if k in saved and saved[k] != config[k]]
@@ -97,7 +97,7 @@ def check_resume(args: argparse.Namespace, config: dict[str, Any]) -> None:
                            "--resume")
 
 
-def _flag(key: str, value: Any) -> str:
+def _flag(key: str, value: object) -> str:
     name = "--" + key.replace("_", "-")
     if isinstance(value, bool):
         return name if value else f"no {name}"

@@ -19,7 +19,6 @@ import re
 import shutil
 import sys
 import time
-from typing import Any
 
 from redax.errors import RunFolderError
 from redax.files.persist import process_alive, remove_stale_temporaries
@@ -87,7 +86,7 @@ class OutputFolder:
             os.replace(self.path(name), self.final(name))
         return [self.final(n) for n in staged]
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         shutil.rmtree(self.staging, ignore_errors=True)
         if self._fd is not None:
             os.ftruncate(self._fd, 0)
@@ -105,7 +104,7 @@ class OutputFolder:
             remove_stale_temporaries(self.out)
 
 
-def _read_holder(fd: int) -> dict[str, Any]:
+def _read_holder(fd: int) -> dict[str, object]:
     try:
         os.lseek(fd, 0, os.SEEK_SET)
         return json.loads(os.read(fd, 65536).decode() or "{}")

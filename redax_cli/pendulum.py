@@ -17,10 +17,13 @@ import math
 import numpy as np
 
 from controllers.gym_tasks import stays_inside
+from controllers.validate import ValidationReport
 from redax.models.classic import pendulum_box
-from redax.pipeline.system import Control, ReachAndStay, State
+from redax.pipeline.system import Control, ReachAndStay, Solution, State
 from redax_cli.flags import real, whole
 from redax_cli.gym_task import GymTask, task_main, task_parser
+from redax_cli.jsondata import plain
+from redax_cli.outdir import OutputFolder
 
 
 def angle(obs: np.ndarray) -> np.ndarray:
@@ -44,10 +47,10 @@ def task(args: argparse.Namespace) -> GymTask:
         objective=ReachAndStay(box), box=pendulum_box, obs_to_state=angle,
         action=lambda c: np.array([c["torque"]], dtype=np.float32),
         idle={"torque": 0.0}, success=stays_inside(upright), period=args.period,
-        figure=figures, extra={"upright_box": box})
+        figure=figures, extra={"upright_box": plain(box)})
 
 
-def figures(folder, sol, report) -> None:
+def figures(folder: OutputFolder, sol: Solution, report: ValidationReport) -> None:
     """The winning set and the invariant set, and 20 runs from reset over them."""
     from redax.export.plot import _pyplot, plot_set
 
@@ -55,7 +58,9 @@ def figures(folder, sol, report) -> None:
     fig, ax = plt.subplots(figsize=(6, 5))
     plot_set(sol.game.winning, "theta", "omega", ax=ax, color="tab:blue", alpha=0.3,
              label="reaches the upright invariant set")
-    plot_set(sol.stay.winning, "theta", "omega", ax=ax, color="tab:green", label="invariant")
+    if sol.stay is not None:  # a reach-and-stay solution has one
+        plot_set(sol.stay.winning, "theta", "omega", ax=ax, color="tab:green",
+                 label="invariant")
     ax.legend(loc="upper right", fontsize=8)
     fig.savefig(folder.path("winning_set.png"), dpi=120)
     fig2, ax2 = plt.subplots(figsize=(6, 5))

@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Mapping
+from typing import Any, TypedDict, cast
 
 import numpy as np
 
-from controllers import ControllerPolicy, validate, validate_from_reset
-from controllers.closed_loop import make_env, policy_for, reached_by, table_maps
+from controllers import CascadePolicy, ControllerPolicy, validate, validate_from_reset
+from controllers.closed_loop import idle_controls, make_env, policy_for, reached_by, table_maps
 from controllers.gym_tasks import StatesInTurn
 from controllers.load import load_policy
 from redax.errors import PersistError
@@ -27,7 +29,15 @@ from redax.files.persist import read_document
 from redax.pipeline.cascade_file import KIND as CASCADE
 from redax.synthesis.controller_files import load_controller
 from redax_cli.flags import new_file, whole
+from redax_cli.jsondata import block, number
 from redax_cli.summary import closed_loop_summary, from_reset_summary
+
+
+class ResetArgs(TypedDict, total=False):
+    """The keyword arguments of one episode's `env.reset`."""
+
+    seed: int
+    options: dict[str, object]
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
@@ -48,19 +58,23 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def write_gif(path: str, meta: dict, policy: ControllerPolicy, starts: list[dict],
-              max_steps: int, fps: int) -> int:
+def write_gif(path: str, meta: Mapping[str, object], policy: ControllerPolicy | CascadePolicy,
+              starts: list[ResetArgs], max_steps: int, fps: int) -> int:
     """Render episodes frame by frame into one GIF, each frame captioned with the episode, the
     controller step and, at its end, the termination reason. `starts`: `reset` keyword
-    arguments per episode. Returns the frame count."""
+    arguments per episode; `meta`: the environment (`env_id`, `env_kwargs`, `period`).
+    Returns the frame count."""
     from PIL import Image, ImageDraw
 
-    env = make_env(meta["env_id"], meta.get("env_kwargs", {}), render_mode="rgb_array")
-    period = int(meta.get("period", 1))
-    images = []
+    env_kwargs = meta.get("env_kwargs", {})
+    if not isinstance(env_kwargs, Mapping):
+        raise PersistError(f"the environment's options {env_kwargs!r} are no {{name: value}}")
+    env = make_env(str(meta["env_id"]), env_kwargs, render_mode="rgb_array")
+    period = int(number(meta.get("period", 1)))
+    images: list[Image.Image] = []
 
     def frame(episode: int, step: int, reason: str | None) -> None:
-        image = Image.fromarray(env.render())
+        image = Image.fromarray(cast(np.ndarray, env.render()))  # render_mode="rgb_array"
         caption = f"episode {episode}  step {step}" + (f"  {reason}" if reason else "")
         ImageDraw.Draw(image).text((8, 8), caption, fill=(255, 255, 255))
         images.append(image)
@@ -101,13 +115,16 @@ def main(argv: list[str] | None = None) -> int:
                                "its action table (actions), as `redax dubins` and `redax "
                                "lander` write them")
     try:
-        env = make_env(meta["env_id"], meta.get("env_kwargs", {}), int(meta.get("period", 1)))
+        env = make_env(str(meta["env_id"]), block(meta.get("env_kwargs", {})),
+                       int(number(meta.get("period", 1))))
     except PersistError as exc:
         raise PersistError(f"{args.controller!r}: {exc}") from None
     action_of, cost = table_maps(args.controller, controller, meta["actions"])
-    idle = meta.get("idle") or None
+    idle = idle_controls(args.controller, meta.get("idle"))
     policy = policy_for(controller, env, action_of, idle, cost)
-    steps = int(meta.get("game_steps", 100)) + 1
+    steps = int(number(meta.get("game_steps", 100))) + 1
+    reached = meta.get("reached_info")
+    starts: list[ResetArgs]
     if args.from_reset:
         report = validate_from_reset(env, policy, episodes=args.episodes, seed=args.seed)
         starts = [{"seed": args.seed + k} for k in range(args.gif_episodes)]
@@ -116,31 +133,36 @@ def main(argv: list[str] | None = None) -> int:
     else:
         report = validate(env, policy, episodes=args.episodes, seed=args.seed,
                           winning=controller, max_steps=None if idle else steps,
-                          reached=reached_by(meta.get("reached_info")))
+                          reached=reached_by(reached if isinstance(reached, str) else None))
         starts = [{"options": {"state": s}} for s in report.initial_states[: args.gif_episodes]]
     print(report.summary())
     if args.gif:
         n = write_gif(args.gif, meta, policy, starts, steps, args.fps)
         print(f"wrote {n} frames to {args.gif}")
     cl = closed_loop_summary(report)
-    return 0 if cl["all_met_spec"] or meta.get("abstraction", {}).get("sound") is False else 1
+    sound = block(meta.get("abstraction", {})).get("sound")
+    return 0 if cl["all_met_spec"] or sound is False else 1
 
 
 
 def _cascade(args: argparse.Namespace) -> int:
     """Replay a saved cascade frame by frame (`controllers.load_policy`)."""
     policy = load_policy(args.controller)
+    if not isinstance(policy, CascadePolicy):  # a cascade file loads as one
+        raise PersistError(f"{args.controller!r} holds no cascade")
     meta = policy.meta
-    env_kwargs = dict(meta.get("env_kwargs", {}))
+    env_id = str(meta["env_id"])
+    env_kwargs = dict(block(meta.get("env_kwargs", {})))
+    starts: list[ResetArgs]
     if args.from_reset:
-        env = make_env(meta["env_id"], env_kwargs)
+        env = make_env(env_id, env_kwargs)
         starts = [{"seed": args.seed + k} for k in range(args.gif_episodes)]
     else:
-        region = make_env(meta["env_id"], env_kwargs).unwrapped.region
-        states = policy.winning_starts(args.episodes, args.seed, within=region)
+        lander: Any = make_env(env_id, env_kwargs).unwrapped  # the environment's own `region`
+        states = policy.winning_starts(args.episodes, args.seed, within=lander.region)
         if not len(states):
             raise PersistError(f"{args.controller!r}: no start wins at the initial reference")
-        env = make_env(meta["env_id"], {**env_kwargs, "initial_state": StatesInTurn(states)})
+        env = make_env(env_id, {**env_kwargs, "initial_state": StatesInTurn(states)})
         starts = [{"seed": args.seed + k} for k in range(min(args.gif_episodes, len(states)))]
     report = validate_from_reset(env, policy, episodes=args.episodes, seed=args.seed)
     print(json.dumps({"from_reset" if args.from_reset else "from_winning":

@@ -16,14 +16,18 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+
+import gymnasium
 
 from controllers import ControllerPolicy, ValidationReport, validate, validate_from_reset
 from controllers.closed_loop import action_table, make_env, policy_for, reached_by
-from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.build import Sampler, System
+from redax.abstraction.overapprox import OverApproximator, SoundBox
 from redax.abstraction.parallel import open_executor
 from redax.core.bdd import is_memory_error
 from redax.core.interface import Interface
+from redax.core.types import JSON, JSONObject
+from redax.errors import SynthesisError
 from redax.files.checkpoint import Checkpoint
 from redax.files.persist import remove_stale_temporaries
 from redax.pipeline.problem import Problem
@@ -88,7 +92,7 @@ def _staged(folder: OutputFolder, path: str, keep: bool) -> str:
 
 
 def plan_checkpoints(args: argparse.Namespace, folder: OutputFolder,
-                     config: dict[str, Any]) -> CheckpointPlan:
+                     config: JSONObject) -> CheckpointPlan:
     """The game and sampling checkpoints the flags ask for (see `CheckpointPlan`)."""
     asked = args.checkpoint or args.resume
     game_file = folder.final("checkpoint.redax") if asked is None else asked
@@ -104,10 +108,11 @@ def plan_checkpoints(args: argparse.Namespace, folder: OutputFolder,
     return CheckpointPlan(asked, game_file, samples_file, samples, game)
 
 
-def abstract_and_solve(problem: Problem, system: Any, sampler: Any, overapprox: Any,
-                       args: argparse.Namespace, folder: OutputFolder, plan: CheckpointPlan,
-                       watch: Stopwatch, *, mode: str, max_nodes: int | None,
-                       budgets: list[int] | None) -> tuple[dict[str, Any], Any]:
+def abstract_and_solve(problem: Problem, system: System, sampler: Sampler,
+                       overapprox: OverApproximator, args: argparse.Namespace,
+                       folder: OutputFolder, plan: CheckpointPlan, watch: Stopwatch, *,
+                       mode: str, max_nodes: int | None, budgets: list[int] | None
+                       ) -> tuple[dict[str, Interface], GameResult]:
     """The interfaces and the game's result, each stage timed. A hit of the memory cap or an
     interrupt before the game publishes what was sampled and exits (`EXIT_MEMORY`, 130)."""
     progress = not args.no_progress
@@ -129,8 +134,8 @@ def abstract_and_solve(problem: Problem, system: Any, sampler: Any, overapprox: 
         memory = is_memory_error(exc) and not str(exc).startswith("Unable to allocate")
         if not (memory or isinstance(exc, KeyboardInterrupt)):
             raise
-        saved = [plan.samples_file] if plan.samples and os.path.exists(plan.samples.path) \
-            else []
+        saved = [plan.samples_file] if plan.samples_file and plan.samples \
+            and os.path.exists(plan.samples.path) else []
         reuse = f"--checkpoint {plan.asked} (it reuses the finished sampling tasks)" \
             if saved else None
         if memory:
@@ -141,20 +146,20 @@ def abstract_and_solve(problem: Problem, system: Any, sampler: Any, overapprox: 
     return comps, result
 
 
-def controller_meta(problem: Problem, result: Any, env_kwargs: dict[str, Any],
-                    **save_meta: Any) -> dict[str, Any]:
+def controller_meta(problem: Problem, result: GameResult, env_kwargs: JSONObject,
+                    **save_meta: JSON) -> JSONObject:
     """What the controller file says besides the controller: its environment, period, idle
     controls and action table (all a replay needs), and the game."""
     return dict(system=problem.name, env_id=problem.env_id, env_kwargs=env_kwargs,
-                game_steps=result.steps, period=problem.period, idle=problem.idle,
+                game_steps=result.steps, period=problem.period, idle=dict(problem.idle),
                 reached_info=problem.reached_info,
                 actions=None if result.controller is None
-                else action_table(result.controller, problem.action_of, problem.cost),
+                else list(action_table(result.controller, problem.action_of, problem.cost)),
                 **save_meta)
 
 
-def stop_if_partial(result: Any, args: argparse.Namespace, folder: OutputFolder,
-                    plan: CheckpointPlan, meta: dict[str, Any]) -> None:
+def stop_if_partial(result: GameResult, args: argparse.Namespace, folder: OutputFolder,
+                    plan: CheckpointPlan, meta: JSONObject) -> None:
     """Exit (`EXIT_MEMORY`, 130) after a game stopped by the memory cap or an interrupt, or
     one whose controller hit the cap after its last iteration, publishing its partial
     controller and saying how to resume."""
@@ -177,8 +182,9 @@ def stop_if_partial(result: Any, args: argparse.Namespace, folder: OutputFolder,
          f"complete game iterations, {won}; the controller is sound on them).", saved, resume)
 
 
-def roll_out(problem: Problem, result: Any, policy: ControllerPolicy, env: Any,
-             args: argparse.Namespace, watch: Stopwatch) -> tuple[Any, Any]:
+def roll_out(problem: Problem, result: GameResult, policy: ControllerPolicy, env: gymnasium.Env,
+             args: argparse.Namespace, watch: Stopwatch
+             ) -> tuple[ValidationReport, ValidationReport | None]:
     """The closed loop from random winning states and (unless --reset-episodes 0) from the
     environment's resets, each timed."""
     progress = not args.no_progress
@@ -196,10 +202,11 @@ def roll_out(problem: Problem, result: Any, policy: ControllerPolicy, env: Any,
     return report, from_reset
 
 
-def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapprox: Any,
-                            args: argparse.Namespace, folder: OutputFolder, *, mode: str,
-                            max_nodes: int | None = None, budgets: list[int] | None = None,
-                            env_kwargs: dict[str, Any] | None = None, **save_meta: Any) -> Run:
+def synthesize_then_rollout(problem: Problem, system: System, sampler: Sampler,
+                            overapprox: OverApproximator, args: argparse.Namespace,
+                            folder: OutputFolder, *, mode: str, max_nodes: int | None = None,
+                            budgets: list[int] | None = None,
+                            env_kwargs: JSONObject | None = None, **save_meta: JSON) -> Run:
     """Abstract, synthesize, save the controller (in `folder`'s staging area), and validate it
     in closed loop (actions held for the problem's period): from the winning set (the target
     counts as reached when the environment's info says so under the problem's
@@ -216,10 +223,13 @@ def synthesize_then_rollout(problem: Problem, system: Any, sampler: Any, overapp
     env_kwargs = problem.env_kwargs if env_kwargs is None else env_kwargs
     meta = controller_meta(problem, result, env_kwargs, **save_meta)
     stop_if_partial(result, args, folder, plan, meta)
-    save_controller(folder.path("controller.redax"), result.controller,
+    controller = result.controller
+    if controller is None:
+        raise SynthesisError(f"the game gave no controller ({result.reason})")
+    save_controller(folder.path("controller.redax"), controller,
                     abstraction=next(iter(comps.values())).meta, **meta)
     env = make_env(problem.env_id, env_kwargs, problem.period)
-    policy = policy_for(result.controller, env, problem.action_of, problem.idle, problem.cost)
+    policy = policy_for(controller, env, problem.action_of, problem.idle, problem.cost)
     report, from_reset = roll_out(problem, result, policy, env, args, watch)
     return Run(problem, comps, result, report, watch, folder.final("controller.redax"),
                from_reset)

@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from collections.abc import Mapping
+from typing import Protocol, cast
 
 from redax.core.bdd import ENGINES, Manager, default_engine
+from redax.core.types import JSONObject
+from redax.errors import SynthesisError
 from redax.models.scots_vehicle import (
     GROUPS,
     SCOTS_VEHICLE,
@@ -28,6 +31,7 @@ from redax.models.scots_vehicle import (
 )
 from redax.synthesis.controller_files import save_controller
 from redax_cli.flags import out_folder, whole
+from redax_cli.jsondata import section
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import write_summary
 
@@ -70,7 +74,12 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def summary_of(run: VehicleRun, args: argparse.Namespace) -> dict[str, Any]:
+class _Interval(Protocol):
+    lb: float
+    ub: float
+
+
+def summary_of(run: VehicleRun, args: argparse.Namespace) -> JSONObject:
     """summary.json: the engine, the order, the cells, the game and the seconds (wall, CPU)."""
     s = run.seconds
     return {
@@ -100,9 +109,9 @@ def summary_of(run: VehicleRun, args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def table(summary: dict[str, Any]) -> str:
+def table(summary: Mapping[str, object]) -> str:
     """The side-by-side table of SCOTS's figures and this run's."""
-    sc = summary["scots"]
+    sc = section(summary["scots"])
     rows = [("", "SCOTS v0.2", f"redax ({summary['engine']})"),
             ("winning cells (outside the target)", f"{sc['winning_cells']:,}",
              f"{summary['winning_cells']:,}"),
@@ -115,7 +124,10 @@ def table(summary: dict[str, Any]) -> str:
                      f"{summary[stage + '_cpu_seconds']:.2f}"))
     width = max(len(r[0]) for r in rows)
     lines = [f"{a:<{width}}  {b:>10}  {c:>16}" for a, b, c in rows]
-    lines.append(f"variable order: {', '.join(summary['order'])} (top first)")
+    order = summary["order"]
+    if not isinstance(order, list):
+        raise TypeError(f"the summary's order {order!r} is no list")
+    lines.append(f"variable order: {', '.join(order)} (top first)")
     return "\n".join(lines)
 
 
@@ -133,7 +145,8 @@ def figure(path: str, run: VehicleRun) -> None:
     table = grid_table(problem.mgr, win.pred,
                        [(x, problem.states[x], problem.bits[x]) for x in ("x1", "x2", "x3")])
     share = np.where(table.any(axis=2), table.mean(axis=2), np.nan)
-    cover = problem.states["x1"], problem.states["x2"]
+    # the position spaces are intervals [lb, ub]
+    cover = cast(_Interval, problem.states["x1"]), cast(_Interval, problem.states["x2"])
     fig, ax = plt.subplots(figsize=(6.4, 6))
     image = ax.imshow(share.T, origin="lower", cmap="Blues", vmin=0.0, vmax=1.0,
                       extent=(cover[0].lb, cover[0].ub, cover[1].lb, cover[1].ub),
@@ -161,6 +174,8 @@ def main(argv: list[str] | None = None) -> int:
         run = solve_vehicle(Manager(backend=args.engine), args.order, steps=args.steps,
                             progress=not args.no_progress)
         summary = summary_of(run, args)
+        if run.game.controller is None:
+            raise SynthesisError(f"the game gave no controller ({run.game.reason})")
         save_controller(folder.path("controller.redax"), run.game.controller,
                         system=run.problem.name, engine=run.engine, order=run.order,
                         game_steps=run.steps, period=run.problem.period,

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
-from redax_cli.jsondata import plain
+from controllers.validate import ValidationReport
+from redax.core.types import JSON, JSONObject
+from redax_cli.jsondata import plain, section
 from redax_cli.outdir import OutputFolder
 from redax_cli.run import Run
 
 
-def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
+def summary_of(run: Run, **extra: JSON) -> JSONObject:
     """The keys every `summary.json` has, plus `extra`."""
     problem, result, comps = run.problem, run.result, run.components
     target_states = problem.target().count()
@@ -41,7 +43,7 @@ def summary_of(run: Run, **extra: Any) -> dict[str, Any]:
     }
 
 
-def write_summary(folder: OutputFolder, summary: dict[str, Any]) -> str:
+def write_summary(folder: OutputFolder, summary: Mapping[str, object]) -> str:
     """Write `summary.json` into `folder` (numpy values become plain JSON); returns where it
     lies once published."""
     with open(folder.path("summary.json"), "w") as fh:
@@ -49,13 +51,13 @@ def write_summary(folder: OutputFolder, summary: dict[str, Any]) -> str:
     return folder.final("summary.json")
 
 
-def print_summary(summary: dict[str, Any], files: list[str]) -> None:
+def print_summary(summary: Mapping[str, object], files: list[str]) -> None:
     """The one-screen text summary."""
-    cl = summary["closed_loop"]
+    cl, abstraction = section(summary["closed_loop"]), section(summary["abstraction"])
     lines = [
         f"system               {summary['system']}",
-        f"abstraction          {summary['abstraction']['sampler']} / "
-        f"{summary['abstraction']['overapprox']} ({'sound' if summary['sound'] else 'EMPIRICAL'})",
+        f"abstraction          {abstraction['sampler']} / "
+        f"{abstraction['overapprox']} ({'sound' if summary['sound'] else 'EMPIRICAL'})",
         f"states in grid       {summary['states_total']:,}",
         f"target states        {summary['target_states']:,}",
         f"winning states       {summary['winning_states']:,}",
@@ -72,6 +74,7 @@ def print_summary(summary: dict[str, Any], files: list[str]) -> None:
         lines.append(f"failures             {cl['failure_reasons']}")
     fr = summary.get("from_reset")
     if fr:
+        fr = section(fr)
         lines.append(f"from env.reset()     {fr['successes']}/{fr['episodes']} succeeded "
                      f"(success rate {fr['success_rate']:.3f}), {fr['winning_starts']} started "
                      f"in the winning set; {fr['reasons']}")
@@ -79,7 +82,7 @@ def print_summary(summary: dict[str, Any], files: list[str]) -> None:
     print("\n".join(lines))
 
 
-def closed_loop_summary(report: Any) -> dict[str, Any]:
+def closed_loop_summary(report: ValidationReport) -> JSONObject:
     """The closed-loop part of `summary.json` from a `ValidationReport`."""
     reasons: dict[str, int] = {}
     for f in report.failures:
@@ -92,11 +95,11 @@ def closed_loop_summary(report: Any) -> dict[str, Any]:
         "mean_steps": None if np.isnan(mean) else mean,
         "max_steps": max(report.steps_to_target) if report.steps_to_target else None,
         "all_met_spec": report.all_met_spec,
-        "failure_reasons": reasons,
+        "failure_reasons": dict(reasons),
     }
 
 
-def from_reset_summary(report: Any) -> dict[str, Any] | None:
+def from_reset_summary(report: ValidationReport | None) -> JSONObject | None:
     """The `from_reset` part of `summary.json`: runs from the environment's own reset
     distribution, how many started in the winning set, and every termination reason."""
     if report is None:
@@ -114,6 +117,6 @@ def from_reset_summary(report: Any) -> dict[str, Any] | None:
         "success_rate": report.success_rate,
         "success_rate_from_winning_starts": float(ok[winning].mean()) if winning.any() else None,
         "mean_steps": float(np.mean(report.steps)),
-        "reasons": reasons,
+        "reasons": dict(reasons),
     }
 
