@@ -63,10 +63,23 @@ class Interval:
 
     def __mul__(self, other: Interval | ArrayLike) -> Interval:
         o = Interval.of(other)
-        p = np.stack([self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi])
-        return Interval(_down(p.min(axis=0)), _up(p.max(axis=0)))
+        with np.errstate(invalid="ignore"):
+            p = np.stack([self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi])
+        # fmin and fmax skip the NaN of 0 * inf: a set times {0} is {0}, also next to infinity
+        return Interval(_down(np.fmin.reduce(p, axis=0)), _up(np.fmax.reduce(p, axis=0)))
 
     __rmul__ = __mul__
+
+    def __truediv__(self, other: Interval | ArrayLike) -> Interval:
+        """`X / Y = X * (1 / Y)` (see `reciprocal` for a `Y` that holds 0)."""
+        return self * reciprocal(other)
+
+    def __rtruediv__(self, other: ArrayLike) -> Interval:
+        return Interval.of(other) * reciprocal(self)
+
+    def __pow__(self, n: float) -> Interval:
+        """`X ** n` (see `power`)."""
+        return power(self, n)
 
     def __getitem__(self, key: object) -> Interval:
         """Select elements as numpy does, e.g. `x[:, 0]` is the first column of a batch."""
@@ -133,6 +146,45 @@ def square(x: Interval | ArrayLike) -> Interval:
     a, b = x.lo * x.lo, x.hi * x.hi
     lo = np.where((x.lo <= 0) & (x.hi >= 0), 0.0, _down(np.minimum(a, b)))
     return Interval(np.maximum(lo, 0.0), _up(np.maximum(a, b)))
+
+
+def reciprocal(x: Interval | ArrayLike) -> Interval:
+    """Enclosure of `1 / x`: `[1/hi, 1/lo]` where `0` is outside `[lo, hi]`; unbounded on the
+    side where `0` is an end (`[1/hi, inf]` for `lo = 0`), and `[-inf, inf]` where `0` is
+    inside. IEEE division rounds correctly, so one ulp outward is enough."""
+    x = Interval.of(x)
+    with np.errstate(divide="ignore"):
+        a, b = 1.0 / x.hi, 1.0 / x.lo
+    lo = np.where(x.lo >= 0, np.where(x.hi > 0, a, np.inf), np.where(x.hi >= 0, -np.inf, a))
+    hi = np.where(x.hi <= 0, np.where(x.lo < 0, b, -np.inf), np.where(x.lo <= 0, np.inf, b))
+    both = (x.lo == 0) & (x.hi == 0)  # 1 / 0 has no value: the whole line
+    lo, hi = np.where(both, -np.inf, lo), np.where(both, np.inf, hi)
+    return Interval(_down(lo), _up(hi))
+
+
+def power(x: Interval | ArrayLike, n: float) -> Interval:
+    """Enclosure of `x ** n`. An integer `n >= 0`: odd powers are increasing, even powers
+    decrease then increase (from 0 where `0 in x`); a negative integer is `1 / x ** -n`; another
+    real `n` needs `x >= 0` (increasing for `n > 0`, decreasing for `n < 0`). `pow` is not
+    correctly rounded: the result is widened by `|n| + 4` ulps."""
+    x = Interval.of(x)
+    if float(n) == int(n) and n < 0:
+        return reciprocal(power(x, -int(n)))
+    if float(n) != int(n) and np.any(x.lo < 0):
+        raise SpaceError(f"x ** {n} needs x >= 0 (a real power of a negative number has no real "
+                         f"value), got lo = {float(np.min(x.lo))}")
+    if n == 0:
+        return Interval(np.ones_like(x.lo))
+    with np.errstate(divide="ignore"):  # 0 ** -0.5 is inf: an unbounded end
+        a, b = np.power(x.lo, n), np.power(x.hi, n)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    pad = (abs(float(n)) + 4) * np.finfo(float).eps
+    lo, hi = lo - pad * np.abs(lo), hi + pad * np.abs(hi)
+    if float(n) == int(n) and int(n) % 2 == 1:
+        return Interval(lo, hi)
+    # an even or a real power is never negative; an even one is 0 at 0
+    lo = np.where((x.lo <= 0) & (x.hi >= 0), 0.0, np.maximum(lo, 0.0))
+    return Interval(lo, hi)
 
 
 def monotone(f: Callable[[np.ndarray], np.ndarray], x: Interval | ArrayLike,

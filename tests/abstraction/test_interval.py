@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax.core.interval import Interval, cos, monotone, sin, stack, wrap
+from redax.core.interval import Interval, cos, monotone, power, reciprocal, sin, stack, wrap
 from redax.errors import SpaceError
 
 finite = st.floats(-50, 50, allow_nan=False)
@@ -38,6 +38,49 @@ def test_arithmetic_encloses(x, y, seed):
     assert np.all((-x).contains(-px))
     assert np.all((2.5 * x + 1.0).contains(2.5 * px + 1.0))
     assert np.all((1.0 - x).contains(1.0 - px))
+
+
+@settings(max_examples=80)
+@given(boxes(), boxes(), st.integers(0, 2**32 - 1))
+def test_division_encloses(x, y, seed):
+    """X / Y and 1 / Y contain every quotient of their points, including divisors next to 0
+    and boxes with 0 as an end or inside (unbounded there)."""
+    rng = np.random.default_rng(seed)
+    px, py = points(x, rng), points(y, rng)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for box, value in [(x / y, px / py), (1.0 / y, 1.0 / py), (reciprocal(y), 1.0 / py),
+                           (x / 3.0, px / 3.0)]:
+            finite = np.isfinite(value)  # 0 / 0 has no value; a / 0 is an unbounded end
+            assert np.all(box.contains(value) | ~finite)
+    edge = Interval(np.array([0.0, -1.0, -1.0, 0.0, 2.0, -3.0]),
+                    np.array([1.0, 0.0, 1.0, 0.0, 4.0, -2.0]))
+    r = reciprocal(edge)
+    assert r.lo[0] <= 1.0 and r.hi[0] == np.inf and r.lo[1] == -np.inf and r.hi[1] >= -1.0
+    assert r.lo[2] == -np.inf and r.hi[2] == np.inf and r.lo[3] == -np.inf and r.hi[3] == np.inf
+    assert r.lo[4] <= 0.25 <= 0.5 <= r.hi[4] and r.lo[5] <= -0.5 and -1 / 3 <= r.hi[5]
+
+
+@settings(max_examples=80)
+@given(boxes(), st.sampled_from([0, 1, 2, 3, 4, 5, -1, -2, 0.5, 1.5, -0.5]),
+       st.integers(0, 2**32 - 1))
+def test_powers_enclose(x, n, seed):
+    """X ** n contains p ** n for every point p: odd, even (0 where 0 is inside), negative
+    integer and real powers (these on x >= 0 only)."""
+    if float(n) != int(n):
+        x = Interval(np.abs(x.lo), np.abs(x.lo) + x.width)
+    rng = np.random.default_rng(seed)
+    px = points(x, rng)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.power(px, n)
+    box = x ** n
+    assert np.all(box.contains(value) | ~np.isfinite(value)), n
+    if float(n) == int(n) and n >= 0 and n % 2 == 0:
+        assert np.all(box.lo >= 0)
+
+
+def test_real_power_of_a_negative_box_is_refused():
+    with pytest.raises(SpaceError, match=r"x \*\* 0.5 needs x >= 0"):
+        power(Interval(np.array([-1.0]), np.array([1.0])), 0.5)
 
 
 @settings(max_examples=80)
