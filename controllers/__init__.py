@@ -4,7 +4,8 @@
 - `ControllerShield`: a `gymnasium.Wrapper` that replaces disallowed actions by allowed ones.
 - `HoldAction`: one controller step = `period` environment steps (zero-order hold).
 - `validate`, `sample_winning`, `ValidationReport`, `Failure`: closed-loop runs from the winning
-  set and their report; `validate_from_reset`: runs from the environment's own `reset()`.
+  set and their report; `validate_from_reset`: runs from the environment's own `reset()`;
+  `survived`: the success of a task won by lasting to its time limit (CartPole).
 - `plot_validation`: trajectories over the winning set; `plot_landings`: lander flights over the
   ground and the pad.
 - `GymSimulator`: a Gymnasium environment with a settable state as a batched simulator;
@@ -40,6 +41,7 @@ from controllers.validate import (
     Failure,
     ValidationReport,
     sample_winning,
+    survived,
     validate,
     validate_from_reset,
 )
@@ -49,5 +51,5 @@ __all__ = [
     "ControllerPolicy", "ControllerShield", "Failure", "HoldAction", "ValidationReport",
     "plot_landings", "plot_validation", "sample_winning", "validate", "validate_from_reset",
     "GymSimulator", "ScalarAction", "SetStateOnReset", "StatesInTurn", "entry_step",
-    "stays_inside", "terminated_success", "CascadePolicy", "load_policy",
+    "stays_inside", "survived", "terminated_success", "CascadePolicy", "load_policy",
 ]

@@ -68,8 +68,11 @@ class ControllerPolicy:
         obs_map: how observations give the controller's states: None (observation entries in the
             controller's state order), `{state: observation index}`, a sequence of observation
             indices in state order, or a callable mapping an `(N, d)` batch to `(N, n_states)`.
-        action_map: `{u: value} -> environment action`; None gives the control values in the
-            controller's control order. Called once per control combination.
+        action_map: `{u: value} -> environment action`; None takes the controller's own
+            `action_of` (the map given to `synthesize_controller`), and without one the control
+            values in the controller's control order. Called once per control combination.
+            Where `action_space` is `Discrete` (shape `()`), one-entry actions become its
+            integers.
         choice: "progress", "first", "random" or a callable (see the module docstring).
         seed: seed of the "random" choice.
         on_outside: "raise" (`OutOfDomainError` outside the state spaces, `ControllerError`
@@ -131,6 +134,8 @@ class ControllerPolicy:
 
     # ------------------------------------------------------------------ set-up
     def _map_actions(self, action_map: ActionMap, action_space: Any) -> np.ndarray:
+        if action_map is None and self.controller is not None:
+            action_map = self.controller.action_of
         rows = []
         for u in self.inputs:
             a = np.array([u[n] for n in self.control_names], dtype=float) if action_map is None \
@@ -139,6 +144,9 @@ class ControllerPolicy:
         if len({r.shape for r in rows}) != 1:
             raise ControllerError("action_map returned actions of different shapes")
         actions = np.stack(rows)
+        if action_space is not None and getattr(action_space, "shape", None) == () \
+                and actions.shape[1] == 1:
+            actions = actions[:, 0]  # Discrete: one integer per input, not a one-entry array
         if action_space is not None:
             for u, a in zip(self.inputs, actions, strict=True):
                 if action_space.contains(a.astype(action_space.dtype)):
@@ -284,7 +292,8 @@ class ControllerPolicy:
                                   f"{self.cell_tuple(flat)}, which is {reason.replace('_', ' ')}"
                                   " (no allowed input)")
         fb = self.fallback_action
-        return np.array(fb(obs_row) if callable(fb) else fb, dtype=self.actions.dtype).reshape(-1)
+        action = np.array(fb(obs_row) if callable(fb) else fb, dtype=self.actions.dtype)
+        return action.reshape(()) if self.actions.ndim == 1 else action.reshape(-1)
 
     def decide(self, observation: Any) -> tuple[np.ndarray, dict[str, Any]]:
         """One observation -> (action, info). `info`: `fallback` (bool), `reason` (None,
@@ -333,8 +342,7 @@ class ControllerPolicy:
                 level[r] = entry[0]
                 if entry[0] >= 0 and entry[2] >= 0:
                     j[r] = self._pick(obs[r], int(flat[r]), entry)
-        m = self.actions.shape[1]
-        actions = np.empty((n, m), dtype=self.actions.dtype)
+        actions = np.empty((n, *self.actions.shape[1:]), dtype=self.actions.dtype)
         good = j >= 0
         actions[good] = self.actions[j[good]]
         reasons: list[str | None] = [None] * n

@@ -18,13 +18,20 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from redax import ControllerError, MemorylessController, RedaxError
+from redax.core.progress import progress_bar
 
 Success = Callable[[np.ndarray, bool, bool, dict[str, Any]], bool]
 """`success(trajectory, terminated, truncated, info)`: did a run succeed (for tasks whose
 environment sets no `info["success"]`)."""
+
+
+def survived(trajectory: np.ndarray, terminated: bool, truncated: bool,
+             info: dict[str, Any]) -> bool:
+    """The `Success` of a task won by lasting: the run reached the time limit (truncated)
+    without terminating (CartPole-v1's pole up for 500 steps)."""
+    return bool(truncated and not terminated)
 
 
 @dataclass
@@ -44,7 +51,9 @@ class Failure:
 class ValidationReport:
     """What `validate` returns. `steps` holds the length of every run (environment steps),
     `steps_to_target` that of the successful ones; `reasons[i]` is the termination reason of
-    run i (the environment's `info["reason"]`, "max_steps", "truncated" or "policy: ...")."""
+    run i: the environment's `info["reason"]` where it gives one; otherwise "truncated" (its
+    time limit), "ended" (it terminated and gave no reason), "max_steps" (the cap of `validate`
+    came first) or "policy: ..." (the policy raised, or fell back outside its winning set)."""
 
     episodes: int
     successes: int
@@ -66,8 +75,11 @@ class ValidationReport:
         return float(np.mean(self.steps_to_target)) if self.steps_to_target else float("nan")
 
     @property
-    def all_met_spec(self) -> bool:
-        """Every run that started in the winning set succeeded."""
+    def all_met_spec(self) -> bool | None:
+        """Every run that started in the winning set succeeded; None (not applicable) when no
+        run started there, where the claim would hold only vacuously."""
+        if not np.any(self.started_winning):
+            return None
         return not any(f.started_winning for f in self.failures)
 
     def summary(self) -> str:
@@ -75,9 +87,10 @@ class ValidationReport:
         counts: dict[str, int] = {}
         for f in self.failures:
             counts[f.reason] = counts.get(f.reason, 0) + 1
+        met = self.all_met_spec
         return (f"{self.successes}/{self.episodes} succeeded ({100 * self.success_rate:.1f}%), "
                 f"mean steps to target {self.mean_steps_to_target:.2f}, failures {counts}, "
-                f"all_met_spec={self.all_met_spec}")
+                f"all_met_spec={'n/a (no start was winning)' if met is None else met}")
 
 
 def sample_winning(controller: MemorylessController, n: int,
@@ -181,7 +194,7 @@ def validate(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     cap = 100_000 if max_steps is None else int(max_steps)
     levels = np.array([_level(winning, s) for s in starts], dtype=np.int64)
     report = ValidationReport(episodes, 0, [], [], [], starts, levels >= 0, levels, [])
-    for ep, start in enumerate(tqdm(starts, desc="closed loop", unit="episode",
+    for ep, start in enumerate(progress_bar(starts, desc="closed loop", unit="episode",
                                     disable=not progress, leave=False)):
         state = start if to_env_state is None else np.asarray(to_env_state(start))
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
@@ -206,7 +219,8 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
     winning set is part of the policy here and does not end the run.
     `success(trajectory, terminated, truncated, info)` decides instead, for a task that defines
     success otherwise (a car that terminates at its flag, a pendulum held upright until the
-    time limit); `trajectory` holds every observation of the run.
+    time limit, `survived` for a task won by reaching its time limit); `trajectory` holds every
+    observation of the run.
     """
     if winning is None:
         winning = getattr(policy, "controller", None)
@@ -214,7 +228,7 @@ def validate_from_reset(env: Any, policy: Callable[[np.ndarray], np.ndarray],
         raise ControllerError(f"episodes must be >= 1, got {episodes}")
     cap = 100_000 if max_steps is None else int(max_steps)
     report: ValidationReport | None = None
-    for ep in tqdm(range(episodes), desc="closed loop from reset", unit="episode",
+    for ep in progress_bar(range(episodes), desc="closed loop from reset", unit="episode",
                    disable=not progress, leave=False):
         obs, _ = env.reset(seed=int(seed) + ep)
         start = np.asarray(obs, dtype=float) if obs_to_state is None else \

@@ -38,6 +38,7 @@ from redax.core.interface import Interface
 from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, Space
 from redax.core.timing import timed
 from redax.errors import SpaceError, SynthesisError, UnknownVariableError
+from redax.pipeline.diagnosis import why_empty
 from redax.pipeline.problem import NEXT, Problem, declare_by_sharing
 from redax.pipeline.stages import abstract_problem, predecessor, synthesize
 from redax.synthesis.controller import MemorylessController, with_stay
@@ -226,6 +227,11 @@ class Solution:
     seconds: dict[str, float] = field(default_factory=dict)
     stay: GameResult | None = None
 
+    def why_empty(self) -> str | None:
+        """Where an empty winning set came from (`redax.pipeline.diagnosis.why_empty`): the
+        game step it shrank to nothing, and the components that block; None if not empty."""
+        return why_empty(self.game, self.interfaces, self.problem.controls)
+
 
 def _declared(states: Sequence[State], controls: Sequence[Control]) -> None:
     names = [s.name for s in states] + [c.name for c in controls]
@@ -387,6 +393,8 @@ def synthesize_controller(states: Sequence[State], controls: Sequence[Control], 
             prob, comps, mode=mode, steps=steps, progress=progress))
         controller = game.controller
     sound = bool(overapprox.sound) and game.sound and (stay is None or stay.sound)
+    if "action_of" in problem:  # the policy on this controller acts through the given map
+        controller.action_of = prob.action_of
     return Solution(prob, comps, game, controller, sound, seconds, stay)
 
 

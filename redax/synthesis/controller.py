@@ -17,7 +17,7 @@ back as `{u: value}`: the grid point of an `EmbeddedGrid` control, the declared 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -53,6 +53,10 @@ class MemorylessController:
         levels: the basins `B_0 ⊆ B_1 ⊆ ...` (a state's level is the first basin holding it).
         kind: the game, "reach", "reach-avoid" or "safety".
         sound: False when an interrupted safety game stopped before its fixed point.
+
+    `action_of`: the map `{u: value} -> environment action` of the problem the controller was
+    synthesized for, where one was given (`synthesize_controller(..., action_of=...)`); a
+    policy built on the controller uses it unless given another. Not kept in saved files.
     """
 
     def __init__(self, mgr: Manager, states: Mapping[str, Space], controls: Mapping[str, Space],
@@ -69,6 +73,7 @@ class MemorylessController:
         self.levels = list(levels)
         self.kind = kind
         self.sound = sound
+        self.action_of: Callable[[Mapping[str, Any]], Any] | None = None
         self.state_bits = [bit_name(x, k) for x in self.states for k in range(self.prec[x])]
         self.control_bits = [bit_name(u, k) for u in self.controls for k in range(self.prec[u])]
         self._bit_set = set(self.state_bits)
@@ -92,6 +97,11 @@ class MemorylessController:
                 f"{list(self.controls)} ({len(self.inputs())} inputs), winning={won:,} of "
                 f"{total:,} cells, levels={len(self.levels)}, "
                 f"nodes={self.mgr.dag_size(self.allowed):,}, sound={self.sound})")
+
+    @property
+    def nodes(self) -> int:
+        """BDD nodes of the allowed state-input pairs (what a saved controller mostly holds)."""
+        return self.mgr.dag_size(self.allowed)
 
     # ------------------------------------------------------------------ sets
     @property
