@@ -20,6 +20,7 @@ from redax.abstraction.overapprox import Empirical
 from redax.abstraction.parallel import KINDS
 from redax.pipeline.system import BlackBox, Enclosure, synthesize_controller
 from redax.synthesis.controller_files import save_controller
+from redax_cli.exits import stop
 from redax_cli.flags import real, whole
 from redax_cli.outdir import OutputFolder
 from redax_cli.summary import closed_loop_summary, from_reset_summary
@@ -107,6 +108,9 @@ def run_task(task: GymTask, args: argparse.Namespace) -> dict[str, Any]:
         save_controller(folder.path("controller.redax"), sol.controller, system=task.env_id,
                         env_id=task.env_id, period=task.period, idle=task.idle,
                         sound=sol.sound, game_steps=sol.game.steps)
+        empty = sol.why_empty()
+        if empty is not None:
+            stop(folder, 2, f"FAILED: {empty}", [folder.final("controller.redax")], None)
         env = held(task, gymnasium.make(task.env_id))
         policy = policy_of(task, sol, env)
         report = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,
