@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from controllers.automaton_policy import AutomatonPolicy
 from controllers.validate import sample_winning
 from redax import RedaxError
+from redax.core.progress import progress_bar
 
 
 @dataclass
@@ -57,7 +57,7 @@ def run_automaton(env: Any, policy: AutomatonPolicy, initial_states: np.ndarray 
     accepting = np.array([q in ctrl.automaton.accepting for q in ctrl.automaton.states])
     stop = ctrl.automaton.acceptance == "reach"
     report = AutomatonReport(len(starts))
-    for start in tqdm(starts, desc="closed loop", unit="episode", disable=not progress,
+    for start in progress_bar(starts, desc="closed loop", unit="episode", disable=not progress,
                       leave=False):
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": start})
         policy.reset()

@@ -30,6 +30,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from redax.core.progress import progress_bar
 from redax.errors import RedaxError
 
 if TYPE_CHECKING:  # imported where used: concurrent.futures pulls multiprocessing and logging
@@ -272,10 +273,8 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], shared: Any = None
         raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
                          "or 'auto' (open_executor makes Dask and Ray ones)")
     bar = None
-    if progress:  # tqdm only then: it pulls asyncio and importlib.metadata (0.08 s)
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(tasks), desc=desc, leave=False)
+    if progress:
+        bar = progress_bar(total=len(tasks), desc=desc, leave=False)
     out: dict[int, Any] = {}
 
     def keep(i: int, r: Any) -> None:

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
 from redax.core.bdd import Node, is_memory_error
 from redax.core.interface import Interface
 from redax.core.order_probe import order_probe
+from redax.core.progress import progress_bar
 from redax.errors import SignatureMismatchError, SynthesisError, UnknownVariableError
 from redax.files.checkpoint import Checkpoint, CheckpointLike, as_checkpoint
 from redax.synthesis.controller import MemorylessController
@@ -331,13 +332,13 @@ class _Driver:
         self.callback, self.time_budget = callback, time_budget
         self.interrupted, self.reason = False, None
         self.bar: tqdm | None = None
+        self.last: int | None = None
 
     def __enter__(self) -> _Driver:
         self.t_start = time.perf_counter()
         if self.progress:
-            from tqdm.auto import tqdm  # here: tqdm pulls asyncio and importlib.metadata
-
-            self.bar = tqdm(total=self.steps, desc=f"{self.kind} game", unit="step", leave=False)
+            self.bar = progress_bar(total=self.steps, desc=f"{self.kind} game", unit="step",
+                                    leave=False)
         return self
 
     def left(self) -> float | None:
@@ -350,7 +351,12 @@ class _Driver:
         """Show and hand on a completed iteration."""
         if self.bar is not None:
             self.bar.update(1)
-            self.bar.set_postfix(states=rec.states, nodes=rec.nodes)
+            # the change per step tells how far a long game is from its fixed point
+            change = rec.states - self.last if self.last is not None else 0
+            share = f" ({100 * change / self.last:+.2g}%)" if self.last else ""
+            self.bar.set_postfix_str(f"states={rec.states:,}, change={change:+,}{share}, "
+                                     f"nodes={rec.nodes:,}")
+            self.last = rec.states
         if self.callback is not None:
             self.callback(rec)
 
