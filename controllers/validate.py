@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 import gymnasium
 import numpy as np
 import numpy.typing as npt
-from tqdm.auto import tqdm
 
 from redax import ControllerError, MemorylessController, RedaxError
 from redax.core.bdd import Node
+from redax.core.progress import progress_bar
 from redax.synthesis.memory import AutomatonController
 
 Policy = Callable[[np.ndarray], npt.ArrayLike]
@@ -32,6 +32,13 @@ Reached = Callable[[Mapping[str, object]], bool]
 Success = Callable[[np.ndarray, bool, bool, Mapping[str, object]], bool]
 """`success(trajectory, terminated, truncated, info)`: did a run succeed (for tasks whose
 environment sets no `info["success"]`)."""
+
+
+def survived(trajectory: np.ndarray, terminated: bool, truncated: bool,
+             info: Mapping[str, object]) -> bool:
+    """The `Success` of a task won by lasting: the run reached the time limit (truncated)
+    without terminating (CartPole-v1's pole up for 500 steps)."""
+    return bool(truncated and not terminated)
 
 
 @dataclass
@@ -51,7 +58,9 @@ class Failure:
 class ValidationReport:
     """What `validate` returns. `steps` holds the length of every run (environment steps),
     `steps_to_target` that of the successful ones; `reasons[i]` is the termination reason of
-    run i (the environment's `info["reason"]`, "max_steps", "truncated" or "policy: ...")."""
+    run i: the environment's `info["reason"]` where it gives one; otherwise "truncated" (its
+    time limit), "ended" (it terminated and gave no reason), "max_steps" (the cap of `validate`
+    came first) or "policy: ..." (the policy raised, or fell back outside its winning set)."""
 
     episodes: int
     successes: int
@@ -73,8 +82,11 @@ class ValidationReport:
         return float(np.mean(self.steps_to_target)) if self.steps_to_target else float("nan")
 
     @property
-    def all_met_spec(self) -> bool:
-        """Every run that started in the winning set succeeded."""
+    def all_met_spec(self) -> bool | None:
+        """Every run that started in the winning set succeeded; None (not applicable) when no
+        run started there, where the claim would hold only vacuously."""
+        if not np.any(self.started_winning):
+            return None
         return not any(f.started_winning for f in self.failures)
 
     def summary(self) -> str:
@@ -82,9 +94,10 @@ class ValidationReport:
         counts: dict[str, int] = {}
         for f in self.failures:
             counts[f.reason] = counts.get(f.reason, 0) + 1
+        met = self.all_met_spec
         return (f"{self.successes}/{self.episodes} succeeded ({100 * self.success_rate:.1f}%), "
                 f"mean steps to target {self.mean_steps_to_target:.2f}, failures {counts}, "
-                f"all_met_spec={self.all_met_spec}")
+                f"all_met_spec={'n/a (no start was winning)' if met is None else met}")
 
 
 def sample_winning(controller: MemorylessController | AutomatonController, n: int,
@@ -189,7 +202,7 @@ def validate(env: gymnasium.Env, policy: Policy,
     cap = 100_000 if max_steps is None else int(max_steps)
     levels = np.array([_level(winning, s) for s in starts], dtype=np.int64)
     report = ValidationReport(episodes, 0, [], [], [], starts, levels >= 0, levels, [])
-    for ep, start in enumerate(tqdm(starts, desc="closed loop", unit="episode",
+    for ep, start in enumerate(progress_bar(starts, desc="closed loop", unit="episode",
                                     disable=not progress, leave=False)):
         state = start if to_env_state is None else np.asarray(to_env_state(start))
         obs, _ = env.reset(seed=int(rng.integers(2**31)), options={"state": state})
@@ -214,7 +227,8 @@ def validate_from_reset(env: gymnasium.Env, policy: Policy,
     winning set is part of the policy here and does not end the run.
     `success(trajectory, terminated, truncated, info)` decides instead, for a task that defines
     success otherwise (a car that terminates at its flag, a pendulum held upright until the
-    time limit); `trajectory` holds every observation of the run.
+    time limit, `survived` for a task won by reaching its time limit); `trajectory` holds every
+    observation of the run.
     """
     if winning is None:
         winning = getattr(policy, "controller", None)
@@ -222,7 +236,7 @@ def validate_from_reset(env: gymnasium.Env, policy: Policy,
         raise ControllerError(f"episodes must be >= 1, got {episodes}")
     cap = 100_000 if max_steps is None else int(max_steps)
     report: ValidationReport | None = None
-    for ep in tqdm(range(episodes), desc="closed loop from reset", unit="episode",
+    for ep in progress_bar(range(episodes), desc="closed loop from reset", unit="episode",
                    disable=not progress, leave=False):
         obs, _ = env.reset(seed=int(seed) + ep)
         start = np.asarray(obs, dtype=float) if obs_to_state is None else \

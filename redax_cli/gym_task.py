@@ -38,6 +38,7 @@ from redax.pipeline.system import (
 )
 from redax.synthesis.controller import MemorylessController
 from redax.synthesis.controller_files import save_controller
+from redax_cli.exits import stop
 from redax_cli.flags import real, whole
 from redax_cli.jsondata import section
 from redax_cli.outdir import OutputFolder
@@ -126,6 +127,9 @@ def run_task(task: GymTask, args: argparse.Namespace) -> JSONObject:
         save_controller(folder.path("controller.redax"), _controller(task, sol), system=task.env_id,
                         env_id=task.env_id, period=task.period, idle=task.idle,
                         sound=sol.sound, game_steps=sol.game.steps)
+        empty = sol.why_empty()
+        if empty is not None:
+            stop(folder, 2, f"FAILED: {empty}", [folder.final("controller.redax")], None)
         env = held(task, gymnasium.make(task.env_id))
         policy = policy_of(task, sol, env)
         report = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import TYPE_CHECKING, Protocol, TypeAlias, TypeVar, cast
 
+from redax.core.progress import progress_bar
 from redax.errors import RedaxError
 
 if TYPE_CHECKING:  # imported where used: concurrent.futures pulls multiprocessing and logging
@@ -294,10 +295,8 @@ def run_tasks(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared:
         raise RedaxError(f"unknown executor {executor!r}: use an Executor, 'serial', 'process' "
                          "or 'auto' (open_executor makes Dask and Ray ones)")
     bar = None
-    if progress:  # tqdm only then: it pulls asyncio and importlib.metadata (0.08 s)
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(tasks), desc=desc, leave=False)
+    if progress:
+        bar = progress_bar(total=len(tasks), desc=desc, leave=False)
     out: dict[int, R] = {}
 
     def keep(i: int, r: R) -> None:
