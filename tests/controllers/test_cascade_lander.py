@@ -27,10 +27,15 @@ from redax.pipeline.cascade_file import save_cascade
 
 RESETS = 200
 
-pytestmark = pytest.mark.skipif(
-    default_engine() != "oxidd",
-    reason="the full cascade synthesis runs in the default (oxidd) run; on CUDD the same game "
-           "takes twice the minutes and checks nothing the engine tests do not")
+pytestmark = [
+    pytest.mark.skipif(
+        default_engine() != "oxidd",
+        reason="the full cascade synthesis runs in the default (oxidd) run; on CUDD the same "
+               "game takes twice the minutes and checks nothing the engine tests do not"),
+    # one xdist worker runs the module's tests (`--dist loadgroup` in pyproject): the cascade
+    # fixture is synthesized once, and the longest unit of the suite is handed out first
+    pytest.mark.xdist_group("lander_cascade"),
+]
 
 
 @pytest.fixture(scope="module")
