@@ -93,6 +93,10 @@ class InterfaceSpec:
     hidden_controls: the values of each control that is not an input; every sample covers all.
     to_controls: maps the control values by name ({name: (N,) array}, inputs and hidden) to
         the simulator's (N, m) controls; by default each name is a simulator control.
+    hold_within: simulator state -> closed interval that every intermediate frame of a held
+        input (frames 1 .. period - 1) must stay in, checked for the states this interface
+        outputs: a sample whose frames may leave it is blocked (needs an over-approximator
+        with `bounds_and_hull`; the end frame is the game's to check).
     """
 
     inputs: Mapping[str, VarSpec]
@@ -102,6 +106,7 @@ class InterfaceSpec:
     hidden_states: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     hidden_controls: Mapping[str, Sequence[float]] = field(default_factory=dict)
     to_controls: Callable[[Mapping[str, np.ndarray]], np.ndarray] | None = None
+    hold_within: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def axes(self, which: str = "inputs") -> list[Axis]:
         """The variables with their spaces and precisions."""
@@ -351,11 +356,44 @@ def _control_rows(spec: InterfaceSpec, plan: SamplingPlan, axes: list[Axis], lo:
 
 
 def _successor_task(shared: tuple[OverApproximator, System], lo: np.ndarray, hi: np.ndarray,
-                    u: np.ndarray, period: int, seed: int, cols: list[int]
-                    ) -> tuple[np.ndarray, np.ndarray]:
+                    u: np.ndarray, period: int, seed: int, cols: list[int],
+                    *hold: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The successor boxes of the output columns `cols`; with `hold` (the (k, 2) boxes that
+    columns `cols` must keep in every intermediate frame), NaN where a frame may leave them."""
     overapprox, system = shared
-    ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
-    return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
+    if not hold:
+        ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
+        return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
+    ylo, yhi, hlo, hhi = (np.asarray(a)[:, cols] for a in
+                          overapprox.bounds_and_hull(system, lo, hi, u, period, seed))
+    left = ((hlo < hold[0][:, 0]) | (hhi > hold[0][:, 1])).any(axis=1)
+    ylo[left], yhi[left] = np.nan, np.nan  # NaN survives the min and max over hidden controls
+    return ylo, yhi
+
+
+def _hold_boxes(spec: InterfaceSpec, plan: SamplingPlan, system: System,
+                overapprox: OverApproximator) -> tuple[np.ndarray, ...]:
+    """The `hold_within` interval of each output column as a (k, 2) array (free outputs
+    unbounded), or nothing when no frame is held or no output is bounded."""
+    names = list(system.state_names)
+    stray = set(spec.hold_within) - set(names)
+    if stray:
+        raise UnknownVariableError(f"hold_within names {sorted(stray)}, which are not states of "
+                                   f"the system (states {names})")
+    box = np.array([spec.hold_within.get(names[i], (-np.inf, np.inf)) for _, i in plan.outs],
+                   dtype=float).reshape(-1, 2)
+    if spec.period == 1 or not np.isfinite(box).any():
+        return ()
+    if not np.all(box[:, 0] <= box[:, 1]):
+        raise SpaceError(f"hold_within has an empty interval: {dict(spec.hold_within)}")
+    for (_, i), (blo, bhi) in zip(plan.outs, box, strict=True):
+        if system.periodic[i] and np.isfinite([blo, bhi]).any():
+            raise SpaceError(f"hold_within bounds {names[i]!r}, a periodic state: a circle has "
+                             "no interval to stay in")
+    if not hasattr(overapprox, "bounds_and_hull"):
+        raise SpaceError(f"{overapprox!r} gives no hull of the intermediate frames, which "
+                         f"hold_within needs (SoundBox, Enclosure, GrowthBound and Empirical do)")
+    return (box,)
 
 
 def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
@@ -400,8 +438,9 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
         chunk_size = overapprox.chunk_rows(d, u.shape[1]) \
             if here and hasattr(overapprox, "chunk_rows") else 4096
     rows = max(1, chunk_size // ncombo) * ncombo
+    hold = _hold_boxes(spec, plan, system, overapprox)
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
-              int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
+              int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols, *hold)
              for c, s in enumerate(range(0, len(lo), rows))]
     results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
                                 checkpoint)
@@ -421,6 +460,9 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
+    if hold:
+        meta["hold_within"] = {k: list(map(float, v)) for k, v in spec.hold_within.items()}
+        meta["held_frame_blocked"] = int(np.isnan(ylo).any(axis=1).sum())
     return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
 
 

@@ -17,12 +17,20 @@ are returned unwrapped too (any representative; the output space wraps them).
 - `Empirical(k, margin, relative)`: simulates the corners, the centre and `k` random interior
   points of each box through the black-box simulator in one batch; the bounding box of the
   successors inflated by `margin + relative * spread`. Not sound; labelled "empirical".
+
+Held frames: `bounds_and_hull` gives, besides the end box, the hull of the boxes of the
+intermediate frames `1 .. period - 1` of the hold (empty, `lo = +inf > hi = -inf`, for a
+period of 1). A sample whose hull leaves its spec's `hold_within` box is blocked
+(`redax.abstraction.build.sample`), so a held input is allowed only where every frame of the
+hold stays in that box. Frames are the simulator's own steps; what happens between two of them
+is not checked.
 """
 
 from __future__ import annotations
 
+import collections
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, Protocol
 
 import numpy as np
@@ -39,6 +47,28 @@ class OverApproximator(Protocol):
 
     def bounds(self, system: Any, lo: np.ndarray, hi: np.ndarray, u: np.ndarray, period: int,
                seed: int) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+Boxes = tuple[np.ndarray, np.ndarray]
+"""A batch of boxes `(lo, hi)`, each (N, d)."""
+
+
+def last_frame(frames: Iterator[Boxes]) -> Boxes:
+    """The box of the last of the frames 1..period."""
+    return collections.deque(frames, maxlen=1)[0]
+
+
+def end_and_hull(frames: Iterator[Boxes]) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray]:
+    """`(end_lo, end_hi, hull_lo, hull_hi)` of the boxes of frames 1..period: the last box, and
+    the hull of all before it (empty, +inf above -inf, when there is only one)."""
+    lo, hi = next(frames)
+    hull_lo, hull_hi = np.full_like(lo, np.inf), np.full_like(hi, -np.inf)
+    for nlo, nhi in frames:
+        np.minimum(hull_lo, lo, out=hull_lo)
+        np.maximum(hull_hi, hi, out=hull_hi)
+        lo, hi = nlo, nhi
+    return lo, hi, hull_lo, hull_hi
 
 
 def check_states(value: Any, n: int, d: int, system: Any, what: str) -> np.ndarray:
@@ -82,7 +112,8 @@ class SoundBox:
         self.fn, self.sound = fn, bool(sound)
         self.measurement = _check_error("measurement error", measurement)
 
-    def bounds(self, system, lo, hi, u, period, seed):
+    def frames(self, system, lo, hi, u, period) -> Iterator[Boxes]:
+        """The boxes of frames 1..period: the box function applied 1, 2, ... times."""
         x = Interval(*_measured(lo, hi, self.measurement))
         for _ in range(period):
             x = self.fn(x, u)
@@ -91,7 +122,14 @@ class SoundBox:
                                  f"got {type(x).__name__}")
             check_states(x.lo, *lo.shape, system, f"the box function {self!r}")
             check_states(x.hi, *lo.shape, system, f"the box function {self!r}")
-        return x.lo, x.hi
+            yield x.lo, x.hi
+
+    def bounds(self, system, lo, hi, u, period, seed):
+        return last_frame(self.frames(system, lo, hi, u, period))
+
+    def bounds_and_hull(self, system, lo, hi, u, period, seed):
+        """The end box and the hull of the intermediate frames (module docstring)."""
+        return end_and_hull(self.frames(system, lo, hi, u, period))
 
     def chunk_rows(self, d: int, m: int) -> int:
         """Boxes per sampling task when sampling runs in this process (`chunk_rows_for`)."""
@@ -283,6 +321,14 @@ class GrowthBound:
         return w
 
     def bounds(self, system, lo, hi, u, period, seed):
+        return last_frame(self.frames(system, lo, hi, u, period))
+
+    def bounds_and_hull(self, system, lo, hi, u, period, seed):
+        """The end box and the hull of the intermediate frames (module docstring)."""
+        return end_and_hull(self.frames(system, lo, hi, u, period))
+
+    def frames(self, system, lo, hi, u, period) -> Iterator[Boxes]:
+        """The boxes of frames 1..period: the centre's RK4 steps widened by the radius."""
         lo, hi = _measured(lo, hi, self.measurement)
         c, r = 0.5 * (lo + hi), 0.5 * (hi - lo)
         n, d = lo.shape
@@ -304,7 +350,7 @@ class GrowthBound:
                 r += gain
             else:
                 r = check_states(self.radius(r, u), n, d, system, "the radius function")
-        return np.nextafter(c - r, -np.inf), np.nextafter(c + r, np.inf)
+            yield np.nextafter(c - r, -np.inf), np.nextafter(c + r, np.inf)
 
     def chunk_rows(self, d: int, m: int) -> int:
         """Boxes per sampling task when sampling runs in this process (`chunk_rows_for`)."""
@@ -367,16 +413,41 @@ class Empirical:
         return np.concatenate(parts, axis=1)
 
     def bounds(self, system, lo, hi, u, period, seed):
-        rng = np.random.default_rng(seed)
-        pts = self.points(lo, hi, rng)
+        pts, flat, uu = self._start(system, lo, hi, u, seed)
+        return self._box(system, pts, system.step(flat, uu, period))
+
+    def bounds_and_hull(self, system, lo, hi, u, period, seed):
+        """The end box and the hull of the intermediate frames (module docstring): the same
+        points, simulated one frame at a time."""
+        pts, flat, uu = self._start(system, lo, hi, u, seed)
+
+        def frames() -> Iterator[Boxes]:
+            x = flat
+            for _ in range(period):
+                x = np.asarray(system.step(x, uu, 1), dtype=float)
+                yield self._box(system, pts, x)
+
+        return end_and_hull(frames())
+
+    def _start(self, system, lo, hi, u, seed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The (N, P, d) points of each box, wrapped into the state bounds as (N P, d) rows,
+        and the controls repeated for every point."""
+        pts = self.points(lo, hi, np.random.default_rng(seed))
+        n, p, d = pts.shape
+        bounds = np.asarray(system.state_bounds, dtype=float)
+        per = np.asarray(system.periodic, dtype=bool)
+        flat = pts.reshape(n * p, d)
+        wrapped = np.where(per, bounds[:, 0] + np.mod(flat - bounds[:, 0], bounds[:, 1]
+                                                      - bounds[:, 0]), flat)
+        return pts, wrapped, np.repeat(u, p, axis=0)
+
+    def _box(self, system, pts: np.ndarray, succ: np.ndarray) -> Boxes:
+        """The inflated bounding box of each box's simulated successors `succ` (N P, d)."""
         n, p, d = pts.shape
         bounds = np.asarray(system.state_bounds, dtype=float)
         per = np.asarray(system.periodic, dtype=bool)
         width = bounds[:, 1] - bounds[:, 0]
-        flat = pts.reshape(n * p, d)
-        wrapped = np.where(per, bounds[:, 0] + np.mod(flat - bounds[:, 0], width), flat)
-        succ = np.asarray(system.step(wrapped, np.repeat(u, p, axis=0), period), dtype=float)
-        succ = succ.reshape(n, p, d)
+        succ = np.asarray(succ, dtype=float).reshape(n, p, d)
         if per.any():  # unwrap next to the centre's successor, itself placed next to the centre
             centre = pts[:, 0, :]
             ref = centre + _wrapdiff(succ[:, 0, :] - centre, width)

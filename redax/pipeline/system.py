@@ -296,10 +296,13 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
                   control_order: Sequence[str] | None = None, name: str = "system",
                   mgr: Manager | None = None, order: Sequence[str] | None = None,
                   to_system: Callable[[np.ndarray], np.ndarray] | None = None,
-                  **problem: Any) -> Problem:
+                  hold_frames: bool = True, **problem: Any) -> Problem:
     """The `Problem` of the declarations: one `InterfaceSpec` per component (reading its
     `reads`, the other controls hidden over all their values), the variables declared most
-    shared first (`declare_by_sharing`, or `order`), the objective's boxes. `control_order`:
+    shared first (`declare_by_sharing`, or `order`), the objective's boxes. With a `period`
+    above 1, a `Safety` box (or the `safe` box of a `Reach`) must hold on every frame of a held
+    input, not only at its end: each spec's `hold_within` bounds its outputs by it (unless
+    `hold_frames` is False, which checks the end frame alone). `control_order`:
     the simulator's control names (default: the declared ones); `to_system`: the simulator's
     controls `(N, m')` of the declared values `(N, m)` in that order, for a simulator that takes
     other controls (default: the values themselves); `problem`: more `Problem` fields
@@ -310,6 +313,9 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
     cspaces = {c.name: c.space() for c in controls}
     to_controls = _to_controls(controls, list(control_order or [c.name for c in controls]),
                                to_system)
+    target, avoid, safe = _boxes(objective)
+    held = objective.safe if isinstance(objective, Safety | Reach) else None
+    hold = dict(held) if held is not None and period > 1 and hold_frames else {}
     specs = {}
     for comp in comps:
         reads = comp.read_bits()
@@ -319,10 +325,10 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
             outputs={x + NEXT: covers[x] for x in comp.outputs},
             hidden_controls={u: tuple(np.asarray(sp.points).tolist())
                              for u, sp in cspaces.items() if u not in reads},
-            to_controls=to_controls, period=period)
+            to_controls=to_controls, period=period,
+            hold_within={x: hold[x] for x in comp.outputs if x in hold})
     mgr = Manager() if mgr is None else mgr
     declare_by_sharing(mgr, list(specs.values()), order)
-    target, avoid, safe = _boxes(objective)
     return Problem(name=name, mgr=mgr, states={x: c[0] for x, c in covers.items()},
                    controls=cspaces, bits={x: c[1] for x, c in covers.items()}, specs=specs,
                    target_box=dict(target), avoid_boxes=[dict(b) for b in avoid],
