@@ -68,3 +68,9 @@ class SizeError(RedaxError, ValueError):
 
 class EngineError(RedaxError, ValueError):
     """A BDD engine that is unknown or not installed, or asked for what it does not offer."""
+
+
+class SlowStepWarning(UserWarning):
+    """A component's successors move less than one of its cells per step: the abstraction's
+    rounding to whole cells lets the adversary move a cell a step, faster than the system
+    (hold inputs for more frames, or take coarser cells of that state)."""

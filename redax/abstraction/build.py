@@ -37,6 +37,7 @@ The simulator is duck-typed (`System`): redax never imports the environments.
 from __future__ import annotations
 
 import itertools
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -53,6 +54,7 @@ from redax.core.spaces import DiscreteSet, EmbeddedGrid, Space
 from redax.errors import (
     NotRefinableError,
     SignatureMismatchError,
+    SlowStepWarning,
     SpaceError,
     UnknownVariableError,
 )
@@ -460,10 +462,38 @@ def sample(spec: InterfaceSpec, system: System | None, sampler: Sampler,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
+    _warn_slow_steps(plan, axes, in_lo, in_hi, ylo, yhi, ok, meta)
     if hold:
         meta["hold_within"] = {k: list(map(float, v)) for k, v in spec.hold_within.items()}
         meta["held_frame_blocked"] = int(np.isnan(ylo).any(axis=1).sum())
     return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
+
+
+def _warn_slow_steps(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in_hi: np.ndarray,
+                     ylo: np.ndarray, yhi: np.ndarray, ok: np.ndarray, meta: dict) -> None:
+    """For each output whose state is also an input: the largest move, in cells, of a
+    successor box's centre from its sample's centre, kept in `meta["cells_per_step"]`. Below
+    one cell a `SlowStepWarning`: the successors of a cell meet its neighbours though no state
+    can leave it in one step, so the abstraction drifts faster than the system."""
+    moves = {}
+    for w, (a, i) in enumerate(plan.outs):
+        src = plan.in_states.get(i)
+        if src is None or a.space.periodic or not ok.any():
+            continue
+        v = axes.index(src)
+        width = (a.space.ub - a.space.lb) / a.space.ncells(a.bits)
+        cell_lo, cell_hi = cell_box(src.space, src.bits, in_lo[ok, v], in_hi[ok, v])
+        centre = 0.5 * (cell_lo + cell_hi)
+        move = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max() / width)
+        moves[a.name] = move
+        if move < 1:
+            warnings.warn(f"{a.name}: in one step ({meta['period']} simulator steps) a successor "
+                          f"moves at most {move:.2g} of a cell {width:.3g} wide, yet the "
+                          "abstraction lets it drift a whole cell a step; hold inputs for more "
+                          "steps or take coarser cells of this state", SlowStepWarning,
+                          stacklevel=3)
+    if moves:
+        meta["cells_per_step"] = moves
 
 
 def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
