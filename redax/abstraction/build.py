@@ -37,6 +37,7 @@ The simulator is duck-typed (`System`): redax never imports the environments.
 from __future__ import annotations
 
 import itertools
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, TypedDict, cast
@@ -44,7 +45,7 @@ from typing import Protocol, TypedDict, cast
 import numpy as np
 
 from redax.abstraction.merge import merge_table, merge_tree, table_fits
-from redax.abstraction.overapprox import OverApproximator, SystemShape
+from redax.abstraction.overapprox import FrameApproximator, OverApproximator, SystemShape
 from redax.abstraction.parallel import ExecutorChoice, run_tasks
 from redax.abstraction.samplers import Axis
 from redax.core.bdd import GroupLayout, Manager
@@ -54,6 +55,7 @@ from redax.core.types import JSONObject
 from redax.errors import (
     NotRefinableError,
     SignatureMismatchError,
+    SlowStepWarning,
     SpaceError,
     UnknownVariableError,
 )
@@ -88,6 +90,10 @@ class InterfaceSpec:
     hidden_controls: the values of each control that is not an input; every sample covers all.
     to_controls: maps the control values by name ({name: (N,) array}, inputs and hidden) to
         the simulator's (N, m) controls; by default each name is a simulator control.
+    hold_within: simulator state -> closed interval that every intermediate frame of a held
+        input (frames 1 .. period - 1) must stay in, checked for the states this interface
+        outputs: a sample whose frames may leave it is blocked (needs an over-approximator
+        with `bounds_and_hull`; the end frame is the game's to check).
     """
 
     inputs: Mapping[str, VarSpec]
@@ -97,6 +103,7 @@ class InterfaceSpec:
     hidden_states: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     hidden_controls: Mapping[str, Sequence[float]] = field(default_factory=dict)
     to_controls: Callable[[Mapping[str, np.ndarray]], np.ndarray] | None = None
+    hold_within: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def axes(self, which: str = "inputs") -> list[Axis]:
         """The variables with their spaces and precisions."""
@@ -349,11 +356,45 @@ def _control_rows(spec: InterfaceSpec, plan: SamplingPlan, axes: list[Axis], lo:
 
 
 def _successor_task(shared: tuple[OverApproximator, SystemShape], lo: np.ndarray, hi: np.ndarray,
-                    u: np.ndarray, period: int, seed: int, cols: list[int]
-                    ) -> tuple[np.ndarray, np.ndarray]:
+                    u: np.ndarray, period: int, seed: int, cols: list[int],
+                    *hold: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The successor boxes of the output columns `cols`; with `hold` (the (k, 2) boxes that
+    columns `cols` must keep in every intermediate frame), NaN where a frame may leave them."""
     overapprox, system = shared
-    ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
-    return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
+    if not hold:
+        ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
+        return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
+    held = cast(FrameApproximator, overapprox)  # `_hold_boxes` checked that it is one
+    ylo, yhi, hlo, hhi = (np.asarray(a)[:, cols] for a in
+                          held.bounds_and_hull(system, lo, hi, u, period, seed))
+    left = ((hlo < hold[0][:, 0]) | (hhi > hold[0][:, 1])).any(axis=1)
+    ylo[left], yhi[left] = np.nan, np.nan  # NaN survives the min and max over hidden controls
+    return ylo, yhi
+
+
+def _hold_boxes(spec: InterfaceSpec, plan: SamplingPlan, system: SystemShape,
+                overapprox: OverApproximator) -> tuple[np.ndarray, ...]:
+    """The `hold_within` interval of each output column as a (k, 2) array (free outputs
+    unbounded), or nothing when no frame is held or no output is bounded."""
+    names = list(system.state_names)
+    stray = set(spec.hold_within) - set(names)
+    if stray:
+        raise UnknownVariableError(f"hold_within names {sorted(stray)}, which are not states of "
+                                   f"the system (states {names})")
+    box = np.array([spec.hold_within.get(names[i], (-np.inf, np.inf)) for _, i in plan.outs],
+                   dtype=float).reshape(-1, 2)
+    if spec.period == 1 or not np.isfinite(box).any():
+        return ()
+    if not np.all(box[:, 0] <= box[:, 1]):
+        raise SpaceError(f"hold_within has an empty interval: {dict(spec.hold_within)}")
+    for (_, i), (blo, bhi) in zip(plan.outs, box, strict=True):
+        if system.periodic[i] and np.isfinite([blo, bhi]).any():
+            raise SpaceError(f"hold_within bounds {names[i]!r}, a periodic state: a circle has "
+                             "no interval to stay in")
+    if not hasattr(overapprox, "bounds_and_hull"):
+        raise SpaceError(f"{overapprox!r} gives no hull of the intermediate frames, which "
+                         f"hold_within needs (SoundBox, Enclosure, GrowthBound and Empirical do)")
+    return (box,)
 
 
 class SampleOptions(TypedDict, total=False):
@@ -408,8 +449,9 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
         chunk_size = overapprox.chunk_rows(d, u.shape[1]) \
             if here and hasattr(overapprox, "chunk_rows") else 4096
     rows = max(1, chunk_size // ncombo) * ncombo
+    hold = _hold_boxes(spec, plan, system, overapprox)
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
-              int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols)
+              int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols, *hold)
              for c, s in enumerate(range(0, len(lo), rows))]
     results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
                                 checkpoint)
@@ -429,7 +471,39 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
+    _warn_slow_steps(plan, axes, in_lo, in_hi, ylo, yhi, ok, meta)
+    if hold:
+        meta["hold_within"] = {k: list(map(float, v)) for k, v in spec.hold_within.items()}
+        meta["held_frame_blocked"] = int(np.isnan(ylo).any(axis=1).sum())
     return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
+
+
+def _warn_slow_steps(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in_hi: np.ndarray,
+                     ylo: np.ndarray, yhi: np.ndarray, ok: np.ndarray, meta: dict) -> None:
+    """For each output whose state is also an input: the largest move, in cells, of a
+    successor box's centre from its sample's centre, kept in `meta["cells_per_step"]`. Below
+    one cell a `SlowStepWarning`: the successors of a cell meet its neighbours though no state
+    can leave it in one step, so the abstraction drifts faster than the system."""
+    moves = {}
+    for w, (a, i) in enumerate(plan.outs):
+        src = plan.in_states.get(i)
+        if src is None or a.space.periodic or not ok.any():
+            continue
+        v = axes.index(src)
+        first_lo, first_hi = a.space.cell_bounds(np.zeros(1, dtype=np.int64), a.bits)
+        width = float(first_hi[0] - first_lo[0])
+        cell_lo, cell_hi = cell_box(src.space, src.bits, in_lo[ok, v], in_hi[ok, v])
+        centre = 0.5 * (cell_lo + cell_hi)
+        move = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max() / width)
+        moves[a.name] = move
+        if move < 1:
+            warnings.warn(f"{a.name}: in one step ({meta['period']} simulator steps) a successor "
+                          f"moves at most {move:.2g} of a cell {width:.3g} wide, yet the "
+                          "abstraction lets it drift a whole cell a step; hold inputs for more "
+                          "steps or take coarser cells of this state", SlowStepWarning,
+                          stacklevel=3)
+    if moves:
+        meta["cells_per_step"] = moves
 
 
 def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
