@@ -15,7 +15,7 @@ import numpy as np
 
 from controllers.cascade_policy import ActionOf, CascadePolicy, FreeFlight, InputCost
 from controllers.closed_loop import cheapest, idle_controls, table_maps
-from controllers.policy import ControllerPolicy, PolicyOptions
+from controllers.policy import ControllerPolicy, LoadOptions
 from redax.errors import PersistError
 from redax.files.persist import read_document
 from redax.models.lander_cascade import flight_action, free_flight, side_cost
@@ -50,10 +50,11 @@ states (in the outer controller's order, without `r`) and of the fast states, th
 (outer, inner) input pair, the idle action, the inner cost, and the free-flight predictor."""
 
 
-def load_policy(path: str | os.PathLike, **options: Unpack[PolicyOptions]
+def load_policy(path: str | os.PathLike, **options: Unpack[LoadOptions]
                 ) -> CascadePolicy | ControllerPolicy:
     """The frame-rate policy of a saved cascade, or the policy of a saved controller
-    (`options` go to `ControllerPolicy`)."""
+    (`options` go to `ControllerPolicy`: for a controller whose states are not the
+    observation's columns, its `obs_map`; for a `Discrete` action space, `action_space`)."""
     kind = read_document(path).get("kind")
     if kind == KIND:
         saved = load_cascade(path)
@@ -77,7 +78,7 @@ def load_policy(path: str | os.PathLike, **options: Unpack[PolicyOptions]
     action_of, cost = table_maps(os.fspath(path), controller, meta["actions"])
     idle = idle_controls(os.fspath(path), meta.get("idle"))
     fallback = action_of(dict(idle)) if idle else None
-    kwargs: PolicyOptions = {"choice": cheapest(cost),
+    kwargs: LoadOptions = {"choice": cheapest(cost),
                              "on_outside": "fallback" if idle else "raise",
                              "fallback_action": fallback}
     kwargs.update(options)

@@ -67,6 +67,14 @@ class PolicyOptions(TypedDict, total=False):
     max_cells: int
 
 
+class LoadOptions(PolicyOptions, total=False):
+    """The keyword options of `controllers.load_policy` for a saved controller: those of
+    `PolicyOptions`, the observation map and the action space."""
+
+    obs_map: ObsMap
+    action_space: gymnasium.spaces.Space | None
+
+
 # dense tables per controller and cell budget, shared by every policy / shield built on it
 _TABLES: weakref.WeakKeyDictionary[MemorylessController, dict[int, Tables]] = \
     weakref.WeakKeyDictionary()
@@ -163,9 +171,13 @@ class ControllerPolicy:
         if len({r.shape for r in rows}) != 1:
             raise ControllerError("action_map returned actions of different shapes")
         actions = np.stack(rows)
-        if action_space is not None and getattr(action_space, "shape", None) == () \
-                and actions.shape[1] == 1:
-            actions = actions[:, 0]  # Discrete: one integer per input, not a one-entry array
+        self.discrete = action_space is not None and \
+            getattr(action_space, "shape", None) == () and actions.shape[1] == 1
+        if self.discrete:  # Discrete: one integer per input, not a one-entry array
+            actions = actions[:, 0]
+            if not np.all(actions == np.round(actions)):
+                raise ControllerError(f"a Discrete action space takes integers; the actions are "
+                                      f"{actions.tolist()}")
         if action_space is not None:
             for u, a in zip(self.inputs, actions, strict=True):
                 if action_space.contains(a.astype(action_space.dtype)):

@@ -20,7 +20,7 @@ from controllers import (
     validate_from_reset,
 )
 from controllers.gym_simulator import GymSimulator
-from controllers.gym_tasks import ScalarAction, SetStateOnReset
+from controllers.gym_tasks import SetStateOnReset
 from controllers.validate import Success
 from redax.abstraction.overapprox import Empirical
 from redax.abstraction.parallel import KINDS
@@ -29,6 +29,7 @@ from redax.core.types import JSONObject
 from redax.errors import SynthesisError
 from redax.pipeline.system import (
     BlackBox,
+    Component,
     Control,
     Enclosure,
     Objective,
@@ -49,7 +50,10 @@ from redax_cli.summary import closed_loop_summary, from_reset_summary
 class GymTask:
     """One Gymnasium task: its declarations (`redax.pipeline.system`), the model's interval function
     (`box`), how observations give states (`obs_to_state`), how controls give actions
-    (`action`), the controls outside the winning set (`idle`), its success rule, a figure."""
+    (`action`), the controls outside the winning set (`idle`), its success rule, a figure;
+    optionally its `components` (default: one interface of every state), the environment
+    state of a controller state point (`to_env_state`, default: the point itself) and more
+    metadata for the controller file (`controller_meta`, e.g. an action table)."""
 
     env_id: str
     states: list[State]
@@ -64,6 +68,9 @@ class GymTask:
     measurement: float = 1e-6
     figure: Callable[[OutputFolder, Solution, ValidationReport], None] | None = None
     extra: JSONObject = field(default_factory=dict)
+    components: list[Component] | None = None
+    to_env_state: Callable[[np.ndarray], np.ndarray] | None = None
+    controller_meta: JSONObject = field(default_factory=dict)
 
 
 def task_parser(doc: str, out: str, bits: int, period: int) -> argparse.ArgumentParser:
@@ -121,12 +128,13 @@ def run_task(task: GymTask, args: argparse.Namespace) -> JSONObject:
     """Synthesize, save, fly from resets; writes summary.json (and figures) into `args.out`."""
     with OutputFolder(args.out) as folder:
         sol = synthesize_controller(task.states, task.controls, dynamics_of(task, args),
-                                    task.objective, period=task.period, name=task.env_id,
+                                    task.objective, components=task.components,
+                                    period=task.period, name=task.env_id,
                                     executor=args.executor, progress=not args.no_progress,
                                     env_id=task.env_id, idle=task.idle, action_of=task.action)
         save_controller(folder.path("controller.redax"), _controller(task, sol), system=task.env_id,
                         env_id=task.env_id, period=task.period, idle=task.idle,
-                        sound=sol.sound, game_steps=sol.game.steps)
+                        sound=sol.sound, game_steps=sol.game.steps, **task.controller_meta)
         empty = sol.why_empty()
         if empty is not None:
             stop(folder, 2, f"FAILED: {empty}", [folder.final("controller.redax")], None)
@@ -135,7 +143,8 @@ def run_task(task: GymTask, args: argparse.Namespace) -> JSONObject:
         report = validate_from_reset(env, policy, episodes=args.reset_episodes, seed=args.seed,
                                      obs_to_state=lambda o: task.obs_to_state(o[None])[0],
                                      success=task.success, progress=not args.no_progress)
-        from_winning = validate(held(task, SetStateOnReset(gymnasium.make(task.env_id))),
+        from_winning = validate(held(task, SetStateOnReset(gymnasium.make(task.env_id),
+                                                           to_state=task.to_env_state)),
                                 policy, episodes=args.episodes, seed=args.seed,
                                 winning=sol.controller, success=task.success,
                                 progress=not args.no_progress)
@@ -158,16 +167,14 @@ def held(task: GymTask, env: gymnasium.Env) -> gymnasium.Env:
     return HoldAction(env, task.period) if task.period > 1 else env
 
 
-def policy_of(task: GymTask, sol: Solution, env: gymnasium.Env
-              ) -> ControllerPolicy | ScalarAction:
-    """The controller as a policy for `env`: observations to states, controls to actions, the
-    idle controls outside the winning set (an int action for a `Discrete` space)."""
-    discrete = isinstance(env.action_space, gymnasium.spaces.Discrete)
-    policy = ControllerPolicy(
+def policy_of(task: GymTask, sol: Solution, env: gymnasium.Env) -> ControllerPolicy:
+    """The controller as a policy for `env`: observations to states, controls to actions in
+    its action space (integers for a `Discrete` one), the idle controls outside the winning
+    set."""
+    return ControllerPolicy(
         _controller(task, sol), obs_map=task.obs_to_state, action_map=task.action,
-        action_space=None if discrete else env.action_space, on_outside="fallback",
+        action_space=env.action_space, on_outside="fallback",
         fallback_action=task.action(task.idle))
-    return ScalarAction(policy) if discrete else policy
 
 
 def _controller(task: GymTask, sol: Solution) -> MemorylessController:

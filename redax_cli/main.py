@@ -8,6 +8,7 @@
     redax sequence [flags]    Dubins visit of three regions in order (reach on a product)
     redax pendulum [flags]    Gymnasium's Pendulum-v1: swing up and stay upright
     redax mountain-car [flags]  Gymnasium's MountainCar-v0: reach the flag
+    redax cartpole [flags]    Gymnasium's CartPole-v1: balance to the time limit
     redax scots-vehicle [flags]  SCOTS v0.2's vehicle benchmark, beside SCOTS's figures
 
 `python -m redax_cli ...` is the same command.
@@ -25,6 +26,7 @@ COMMANDS = {"dubins": "redax_cli.dubins", "lander": "redax_cli.lander",
             "patrol": "redax_cli.patrol", "sequence": "redax_cli.sequence",
             "pendulum": "redax_cli.pendulum",
             "mountain-car": "redax_cli.mountain_car",
+            "cartpole": "redax_cli.cartpole",
             "scots-vehicle": "redax_cli.scots_vehicle"}
 """Each subcommand and the module whose `main(argv)` runs it."""
 

@@ -61,7 +61,8 @@ def test_the_scripts_are_thin_callers_of_the_package():
             text = fh.read()
         assert f"from redax_cli.{module} import main, parse" in text
         assert "sys.path" not in text and len(text.splitlines()) < 15
-    for script, module in (("pendulum.py", "pendulum"), ("mountain_car.py", "mountain_car")):
+    for script, module in (("pendulum.py", "pendulum"), ("mountain_car.py", "mountain_car"),
+                           ("cartpole.py", "cartpole")):
         with open(os.path.join(ROOT, "scripts", script)) as fh:
             text = fh.read()
         assert f"from redax_cli.{module} import main" in text
