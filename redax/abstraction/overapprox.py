@@ -136,7 +136,25 @@ def _check_error(name: str, value: float | Sequence[float] | np.ndarray) -> np.n
     return arr
 
 
-class SoundBox:
+class FrameByFrame:
+    """`bounds` and `bounds_and_hull` of an over-approximator that gives the boxes of a hold's
+    frames one by one (`frames`)."""
+
+    def frames(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int) -> Iterator[Boxes]:
+        raise NotImplementedError
+
+    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int, seed: int) -> Boxes:
+        return last_frame(self.frames(system, lo, hi, u, period))
+
+    def bounds_and_hull(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+                        period: int, seed: int) -> Hull:
+        """The end box and the hull of the intermediate frames (module docstring)."""
+        return end_and_hull(self.frames(system, lo, hi, u, period))
+
+
+class SoundBox(FrameByFrame):
     """A user box function `fn(x: Interval (N, d), u: ndarray (N, m)) -> Interval (N, d)` for one
     simulator step, iterated `period` times (a box of a box is still an enclosure); input boxes
     widened by the measurement error `measurement` (scalar or per state) first."""
@@ -161,15 +179,6 @@ class SoundBox:
             check_states(x.lo, n, d, system, f"the box function {self!r}")
             check_states(x.hi, n, d, system, f"the box function {self!r}")
             yield x.lo, x.hi
-
-    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
-               period: int, seed: int) -> Boxes:
-        return last_frame(self.frames(system, lo, hi, u, period))
-
-    def bounds_and_hull(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
-                        period: int, seed: int) -> Hull:
-        """The end box and the hull of the intermediate frames (module docstring)."""
-        return end_and_hull(self.frames(system, lo, hi, u, period))
 
     def chunk_rows(self, d: int, m: int) -> int:
         """Boxes per sampling task when sampling runs in this process (`chunk_rows_for`)."""
@@ -314,7 +323,7 @@ def _disturbance_gain(growth: np.ndarray, w: np.ndarray, tau: float) -> np.ndarr
     return _expm(aug * tau)[:, :d, d]
 
 
-class GrowthBound:
+class GrowthBound(FrameByFrame):
     """SCOTS growth bound for `x' = f(x, u) + d`, `|d| <= w`, with sampling time `tau` (one
     simulator step).
 
@@ -360,15 +369,6 @@ class GrowthBound:
         if not np.all(np.isfinite(w)) or np.any(w < 0):
             raise SpaceError("the disturbance bound w(u) must be finite and >= 0")
         return w
-
-    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
-               period: int, seed: int) -> Boxes:
-        return last_frame(self.frames(system, lo, hi, u, period))
-
-    def bounds_and_hull(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
-                        period: int, seed: int) -> Hull:
-        """The end box and the hull of the intermediate frames (module docstring)."""
-        return end_and_hull(self.frames(system, lo, hi, u, period))
 
     def frames(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
                period: int) -> Iterator[Boxes]:
