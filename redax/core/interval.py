@@ -73,7 +73,10 @@ class Interval:
         with np.errstate(invalid="ignore"):
             p = np.stack([self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi])
         # fmin and fmax skip the NaN of 0 * inf: a set times {0} is {0}, also next to infinity
-        return Interval(_down(np.fmin.reduce(p, axis=0)), _up(np.fmax.reduce(p, axis=0)))
+        lo, hi = np.fmin.reduce(p, axis=0), np.fmax.reduce(p, axis=0)
+        if np.isnan(lo).any():  # {0} times [-inf, inf]: every product was 0 * inf
+            lo, hi = np.where(np.isnan(lo), 0.0, lo), np.where(np.isnan(hi), 0.0, hi)
+        return Interval(_down(lo), _up(hi))
 
     __rmul__ = __mul__
 
