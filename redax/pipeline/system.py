@@ -342,9 +342,11 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
     """The `Problem` of the declarations: one `InterfaceSpec` per component (reading its
     `reads`, the other controls hidden over all their values), the variables declared most
     shared first (`declare_by_sharing`, or `order`), the objective's boxes. With a `period`
-    above 1, a `Safety` box (or the `safe` box of a `Reach`) must hold on every frame of a held
-    input, not only at its end: each spec's `hold_within` bounds its outputs by it (unless
-    `hold_frames` is False, which checks the end frame alone). `control_order`:
+    above 1, a `Safety` box must hold on every frame of a held input, not only at its end:
+    each spec's `hold_within` bounds its outputs by it (unless `hold_frames` is False, which
+    checks the end frame alone). A `Reach`'s `safe` box is checked at the ends of steps: a
+    frame may leave it where the step reaches the target (a lander touching down), which a
+    box per component cannot tell apart; give `hold_within` in the specs for more. `control_order`:
     the simulator's control names (default: the declared ones); `to_system`: the simulator's
     controls `(N, m')` of the declared values `(N, m)` in that order, for a simulator that takes
     other controls (default: the values themselves); `problem`: more `Problem` fields
@@ -356,7 +358,7 @@ def build_problem(states: Sequence[State], controls: Sequence[Control], objectiv
     to_controls = _to_controls(controls, list(control_order or [c.name for c in controls]),
                                to_system)
     target, avoid, safe = _boxes(objective)
-    held = objective.safe if isinstance(objective, Safety | Reach) else None
+    held = objective.safe if isinstance(objective, Safety) else None
     hold = dict(held) if held is not None and period > 1 and hold_frames else {}
     specs = {}
     for comp in comps:

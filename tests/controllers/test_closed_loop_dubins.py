@@ -94,7 +94,7 @@ def test_failures_are_reported_with_reasons_and_trajectories(dubins, dubins_poli
     losing = np.array([[1.95, 0.0, 0.0]])
     assert not c.is_winning_point(losing[0])
     report = validate(env, dubins_policy, initial_states=losing, max_steps=20)
-    assert report.successes == 0 and report.all_met_spec  # it did not start in W
+    assert report.successes == 0 and report.all_met_spec is None  # it did not start in W
     assert report.failures[0].reason.startswith("policy: ") and "not winning" in \
         report.failures[0].reason
     assert not report.failures[0].started_winning and report.failures[0].initial_level == -1
