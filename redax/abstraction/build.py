@@ -90,10 +90,10 @@ class InterfaceSpec:
     hidden_controls: the values of each control that is not an input; every sample covers all.
     to_controls: maps the control values by name ({name: (N,) array}, inputs and hidden) to
         the simulator's (N, m) controls; by default each name is a simulator control.
-    hold_within: simulator state -> closed interval that every intermediate frame of a held
-        input (frames 1 .. period - 1) must stay in, checked for the states this interface
-        outputs: a sample whose frames may leave it is blocked (needs an over-approximator
-        with `bounds_and_hull`; the end frame is the game's to check).
+    hold_within: simulator state -> closed interval that every frame of a held input
+        (frames 1 .. period, the end included) must stay in, checked for the states this
+        interface outputs: a sample whose frames may leave it is blocked (a period above 1
+        needs an over-approximator with `bounds_and_hull`).
     """
 
     inputs: Mapping[str, VarSpec]
@@ -359,16 +359,20 @@ def _successor_task(shared: tuple[OverApproximator, SystemShape], lo: np.ndarray
                     u: np.ndarray, period: int, seed: int, cols: list[int],
                     *hold: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The successor boxes of the output columns `cols`; with `hold` (the (k, 2) boxes that
-    columns `cols` must keep in every intermediate frame), NaN where a frame may leave them."""
+    columns `cols` must keep in every frame 1..period), NaN where a frame may leave them."""
     overapprox, system = shared
-    if not hold:
-        ylo, yhi = overapprox.bounds(system, lo, hi, u, period, seed)
-        return np.asarray(ylo)[:, cols], np.asarray(yhi)[:, cols]
-    held = cast(FrameApproximator, overapprox)  # `_hold_boxes` checked that it is one
-    ylo, yhi, hlo, hhi = (np.asarray(a)[:, cols] for a in
-                          held.bounds_and_hull(system, lo, hi, u, period, seed))
-    left = ((hlo < hold[0][:, 0]) | (hhi > hold[0][:, 1])).any(axis=1)
-    ylo[left], yhi[left] = np.nan, np.nan  # NaN survives the min and max over hidden controls
+    if hold and period > 1:
+        held = cast(FrameApproximator, overapprox)  # `_hold_boxes` checked that it is one
+        ylo, yhi, hlo, hhi = (np.asarray(a)[:, cols] for a in
+                              held.bounds_and_hull(system, lo, hi, u, period, seed))
+        flo, fhi = np.minimum(hlo, ylo), np.maximum(hhi, yhi)
+    else:
+        ylo, yhi = (np.asarray(a)[:, cols] for a in
+                    overapprox.bounds(system, lo, hi, u, period, seed))
+        flo, fhi = ylo, yhi
+    if hold:
+        left = ((flo < hold[0][:, 0]) | (fhi > hold[0][:, 1])).any(axis=1)
+        ylo[left], yhi[left] = np.nan, np.nan  # NaN survives the min and max over hidden controls
     return ylo, yhi
 
 
@@ -383,7 +387,7 @@ def _hold_boxes(spec: InterfaceSpec, plan: SamplingPlan, system: SystemShape,
                                    f"the system (states {names})")
     box = np.array([spec.hold_within.get(names[i], (-np.inf, np.inf)) for _, i in plan.outs],
                    dtype=float).reshape(-1, 2)
-    if spec.period == 1 or not np.isfinite(box).any():
+    if not np.isfinite(box).any():
         return ()
     if not np.all(box[:, 0] <= box[:, 1]):
         raise SpaceError(f"hold_within has an empty interval: {dict(spec.hold_within)}")
@@ -391,7 +395,7 @@ def _hold_boxes(spec: InterfaceSpec, plan: SamplingPlan, system: SystemShape,
         if system.periodic[i] and np.isfinite([blo, bhi]).any():
             raise SpaceError(f"hold_within bounds {names[i]!r}, a periodic state: a circle has "
                              "no interval to stay in")
-    if not hasattr(overapprox, "bounds_and_hull"):
+    if spec.period > 1 and not hasattr(overapprox, "bounds_and_hull"):
         raise SpaceError(f"{overapprox!r} gives no hull of the intermediate frames, which "
                          f"hold_within needs (SoundBox, Enclosure, GrowthBound and Empirical do)")
     return (box,)

@@ -20,7 +20,7 @@ are returned unwrapped too (any representative; the output space wraps them).
 
 Held frames: `bounds_and_hull` gives, besides the end box, the hull of the boxes of the
 intermediate frames `1 .. period - 1` of the hold (empty, `lo = +inf > hi = -inf`, for a
-period of 1). A sample whose hull leaves its spec's `hold_within` box is blocked
+period of 1). A sample whose hull or end box leaves its spec's `hold_within` box is blocked
 (`redax.abstraction.build.sample`), so a held input is allowed only where every frame of the
 hold stays in that box. Frames are the simulator's own steps; what happens between two of them
 is not checked.

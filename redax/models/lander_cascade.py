@@ -28,7 +28,9 @@ over the step's envelopes,
 (`sum_{j<k} (k-j) dw_j = sum_{i=1..k} w_i - k w_0` and `th_i = th_{i-1} + H w_i`).
 
 Ceiling: a step that may rise above PY_CEILING at any frame blocks (the environment ends the
-episode there, so every frame of the step must stay below it, not only the last).
+episode there, so every frame of the step must stay below it, not only the last): the F_py
+spec's `hold_within`, which `redax.abstraction.build.sample` checks on every frame of
+`DescentModel.frames`, as it checks a held input's frames for any system.
 
 Touchdown: the abstraction is free flight with `py` below the ground. The step's `py` output
 is `[min_k low(py_k), high(py_N)]`, so a step that dips below the ground at any frame meets the
@@ -44,17 +46,24 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from redax.abstraction.build import Signature, abstract
-from redax.abstraction.overapprox import SoundBox
+from redax.abstraction.overapprox import (
+    Boxes,
+    FrameByFrame,
+    Hull,
+    SoundBox,
+    SystemShape,
+    end_and_hull,
+)
 from redax.abstraction.samplers import Exhaustive
 from redax.core.bdd import Manager
 from redax.core.interface import Interface
 from redax.core.interval import Interval, cos, sin, square, stack
-from redax.errors import SynthesisError
+from redax.errors import SpaceError, SynthesisError
 from redax.models.lander import LANDER_U1, LANDING_TARGET
 from redax.models.lander_model import (
     K0,
@@ -188,14 +197,17 @@ def _inside(box: Mapping[str, tuple[float, float]],
                if x in bounds)
 
 
-class DescentModel:
-    """The outer loop's over-approximation: boxes of `(px, vx, py, vy, r)` after one step of
-    `inner.period` frames, for controls `(u1 power, rn index)`: `end_box` after the step,
-    `hull_box` the hulls over the step's frames of px, vx and vy (the touchdown outputs)."""
+class DescentModel(FrameByFrame):
+    """The outer loop's system and over-approximation: the boxes of `(px, vx, py, vy, r)` at
+    each frame of one step of `inner.period` frames, for controls `(u1 power, rn index)`
+    (`frames`). Its end box reaches down to the step's lowest py (the touchdown rule of the
+    module docstring); the ceiling is the F_py spec's `hold_within`, held on every frame."""
 
     state_names = ("px", "vx", "py", "vy", "r")
     control_names = ("u1", "rn")
     periodic = (False,) * 5
+    label = "descent-frames"
+    sound = True
 
     def __init__(self, inner: InnerLoop, references: Sequence[str]) -> None:
         self.refs = list(references)
@@ -246,23 +258,40 @@ class DescentModel:
             hi[:, :, c] = base_hi + dhi[:, :, c] + _ROUNDING
         return lo, hi
 
-    def end_box(self, x: Interval, u: np.ndarray) -> Interval:
-        """The box after the step; py's lower end is the lowest over its frames. Where the
-        step may rise above PY_CEILING at any of its frames (the environment ends the episode
-        there), the py output blocks (F_py reads py; the other components see py only as a
-        hidden state over its whole domain, so they must not block on it)."""
-        r, _, j, ok = self._rows(x, u)
-        lo, hi = self._frames(x, u)
-        out_lo, out_hi = lo[:, -1].copy(), hi[:, -1].copy()
-        out_lo[:, 2] = lo[:, 1:, 2].min(axis=1)
-        above = hi[:, 1:, 2].max(axis=1) > PY_CEILING  # only F_py, which reads py, blocks
-        out_lo[above, 2], out_hi[above, 2] = _BLOCK, _BLOCK
+    def frames(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int) -> Iterator[Boxes]:
+        """The boxes of frames 1..N of the step; `r` is the next reference `rn` on each (blocked
+        where the inner loop has no such switch)."""
+        if period != self.n:
+            raise SpaceError(f"a descent step is {self.n} frames, not {period}: build the "
+                             "descent problem with the inner loop's period")
+        x = Interval(lo, hi)
+        _, _, j, ok = self._rows(x, u)
+        flo, fhi = self._frames(x, u)
         rn = np.where(ok, j, _BLOCK).astype(float)
-        return Interval(np.column_stack([out_lo, rn]), np.column_stack([out_hi, rn]))
+        for k in range(1, self.n + 1):
+            yield np.column_stack([flo[:, k], rn]), np.column_stack([fhi[:, k], rn])
+
+    def bounds_and_hull(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+                        period: int, seed: int) -> Hull:
+        """The end box, whose py reaches down to the lowest frame's, and the hull of frames
+        1..N-1."""
+        end_lo, end_hi, hull_lo, hull_hi = end_and_hull(self.frames(system, lo, hi, u, period))
+        end_lo[:, 2] = np.minimum(end_lo[:, 2], hull_lo[:, 2])
+        return end_lo, end_hi, hull_lo, hull_hi
+
+    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int, seed: int) -> Boxes:
+        end_lo, end_hi, _, _ = self.bounds_and_hull(system, lo, hi, u, period, seed)
+        return end_lo, end_hi
+
+    def end_box(self, x: Interval, u: np.ndarray) -> Interval:
+        """`bounds` as an Interval: the box after the step, py down to its lowest frame."""
+        return Interval(*self.bounds(self, x.lo, x.hi, u, self.n, 0))
 
     def hull_box(self, x: Interval, u: np.ndarray) -> Interval:
-        """The hull over the step's frames 0..N of px, vx and vy (blocked where the step's
-        attitude envelope leaves the landing box)."""
+        """The touchdown output: the hull over the step's frames 0..N of px, vx and vy (blocked
+        where the step's attitude envelope leaves the landing box)."""
         r, _, j, ok = self._rows(x, u)
         lo, hi = self._frames(x, u)
         out_lo, out_hi = lo.min(axis=1), hi.max(axis=1)
@@ -270,6 +299,24 @@ class DescentModel:
         out_lo[bad], out_hi[bad] = _BLOCK, _BLOCK
         rn = np.where(ok, j, _BLOCK).astype(float)
         return Interval(np.column_stack([out_lo, rn]), np.column_stack([out_hi, rn]))
+
+
+class TouchdownHull:
+    """The over-approximation of a step that may touch down: `DescentModel.hull_box`, which
+    spans the step's frames itself (one step of `period` frames)."""
+
+    label = "touchdown-hull"
+    sound = True
+
+    def __init__(self, model: DescentModel) -> None:
+        self.model = model
+
+    def bounds(self, system: SystemShape, lo: np.ndarray, hi: np.ndarray, u: np.ndarray,
+               period: int, seed: int) -> Boxes:
+        if period != self.model.n:
+            raise SpaceError(f"a descent step is {self.model.n} frames, not {period}")
+        box = self.model.hull_box(Interval(lo, hi), u)
+        return box.lo, box.hi
 
 
 def attitude_problem(mgr: Manager | None = None) -> Problem:
@@ -310,9 +357,12 @@ def descent_problem(inner: InnerLoop, mgr: Manager | None = None,
         Component(("vy",), ("vy", "r", "u1", "rn")),
         Component(("r",), ("r", "rn")),
     ]
-    return build_problem(states, controls, Reach(target=target, safe={
-        "py": (0.0, DESCENT_REGION["py"][1])}), components=components, name="lander_descent",
-        mgr=mgr, order=DESCENT_ORDER if order is None else order)
+    problem = build_problem(states, controls, Reach(target=target, safe={
+        "py": (0.0, DESCENT_REGION["py"][1])}), components=components, period=inner.period,
+        name="lander_descent", mgr=mgr, order=DESCENT_ORDER if order is None else order)
+    f_py = problem.specs["F_py"]  # only F_py reads py: the others see it as hidden
+    problem.specs["F_py"] = replace(f_py, hold_within={"py": (-np.inf, PY_CEILING)})
+    return problem
 
 
 def touchdown(problem: Problem, end: Mapping[str, Interface], hull: Mapping[str, Interface]
@@ -383,8 +433,8 @@ def synthesize_lander_cascade(*, mgr: Manager | None = None, steps: int | None =
     with clock("abstraction"):
         problem = descent_problem(inner, mgr, bits=bits)
         model = DescentModel(inner, list(refs))
-        end = abstract_problem(problem, model, Exhaustive(), SoundBox(model.end_box))
-        hull = {n: abstract(mgr, problem.specs[n], model, Exhaustive(), SoundBox(model.hull_box))
+        end = abstract_problem(problem, model, Exhaustive(), model)
+        hull = {n: abstract(mgr, problem.specs[n], model, Exhaustive(), TouchdownHull(model))
                 for n in ("F_px", "F_vx", "F_vy")}
         outer = touchdown(problem, end, hull)
     with clock("synthesis"):

@@ -1,7 +1,8 @@
-"""Safety on every held frame: a held input is allowed only where every intermediate frame of
-the hold stays in the safe box. Checked against a brute-force solver on random 1-D affine
-systems whose end states can be safe while their middle frames are not, and for each
-over-approximator's hull of the frames."""
+"""Safety on every held frame: a held input is allowed only where every frame of the hold
+stays in the safe box. Checked against a brute-force solver on random 1-D affine systems whose
+end states can be safe while their middle frames are not, and for each over-approximator's hull
+of the frames. The abstraction checks the end frame too; the brute force leaves the end to the
+game (its successors must be winning cells, inside the safe box), and the two agree."""
 
 from __future__ import annotations
 
@@ -97,9 +98,10 @@ def test_a_flip_safe_at_the_end_of_the_hold_but_not_in_its_middle():
     assert brute_force(a, b, 2, safe) == expected
     held = solve(a, b, 2, safe)
     assert allowed_by_cell(held) == expected
-    # blocked by a middle frame: u = 1 on x > 1/2 and x < -1/2, u = 0 on x < -1/2 (4 cells each)
+    # blocked by a frame: u = 1 on x > 1/2 (the middle) and x < 0 (the end), 12 cells;
+    # u = 0 on x < -1/2 (the middle), 4 cells
     meta = held.interfaces["F"].meta
-    assert meta["held_frame_blocked"] == 12 and meta["hold_within"] == {"x": [0.0, 1.0]}
+    assert meta["held_frame_blocked"] == 16 and meta["hold_within"] == {"x": [0.0, 1.0]}
     end_only = synthesize_controller([State("x", -1.0, 1.0, bits=BITS)],
                                      [Control("u", (0.0, 1.0))], Enclosure(affine(a, b)),
                                      Safety({"x": safe}), period=2, progress=False,
@@ -186,4 +188,12 @@ def test_bad_hold_boxes_name_the_problem():
 
     with pytest.raises(SpaceError, match="no hull of the intermediate frames"):
         sample(_spec(2, {"x": (0.0, 1.0)}), None, Exhaustive(), EndOnly())
-    sample(_spec(1, {"x": (0.0, 1.0)}), None, Exhaustive(), EndOnly())  # a period of 1 holds none
+    sample(_spec(1, {"x": (0.0, 1.0)}), None, Exhaustive(), EndOnly())  # one frame: the end box
+
+
+@pytest.mark.filterwarnings("ignore::redax.errors.SlowStepWarning")  # the identity stays put
+def test_the_end_frame_is_held_too():
+    """Period 1, the identity, `hold_within` x in [0, 1/2]: only the 4 cells inside it keep
+    their 2 inputs; the 12 others are blocked by their one (end) frame."""
+    s = sample(_spec(1, {"x": (0.0, 0.5)}), None, Exhaustive(), SoundBox(lambda x, v: x))
+    assert s.meta["held_frame_blocked"] == 24 and int(s.ok.sum()) == 8

@@ -8,11 +8,14 @@ envelopes, and `DescentModel`'s frame bounds, end box and hull box contain every
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from controllers.cascade_policy import InnerTable
 from envs import paper_to_action
+from redax.abstraction.build import abstract
 from redax.abstraction.overapprox import SoundBox
 from redax.abstraction.samplers import Exhaustive
 from redax.core.bdd import Manager
@@ -29,6 +32,7 @@ from redax.models.lander_cascade import (
     attitude_box,
     attitude_problem,
     attitude_system,
+    descent_problem,
     side_cost,
     step_bounds,
     tube,
@@ -114,12 +118,13 @@ def test_attitude_stays_in_the_envelopes_and_descent_in_its_bounds(inner, key) -
         real = frames[:, :, [0, 2, 1, 3]]
         assert np.all(real >= lo) and np.all(real <= hi), (key, p)
         end, hull = model.end_box(pts, u), model.hull_box(pts, u)
-        flying = end.lo[:, 2] < 1e6  # rows whose py output blocks (the ceiling) claim nothing
-        assert flying.mean() > 0.5
-        assert np.all(real[~flying, 1:, 2].max(axis=1) > 1.2)  # those may pass py 1.3
-        last = real[flying, -1]
-        assert np.all(last >= end.lo[flying, :4]) and np.all(last <= end.hi[flying, :4])
-        assert np.all(end.lo[flying, 2] <= real[flying, 1:, 2].min(axis=1))  # the lowest frame
+        last = real[:, -1]
+        assert np.all(last >= end.lo[:, :4]) and np.all(last <= end.hi[:, :4])
+        assert np.all(end.lo[:, 2] <= real[:, 1:, 2].min(axis=1))  # the lowest frame
+        boxes = list(model.frames(model, pts.lo, pts.hi, u, OUTER_FRAMES))  # frames 1..N
+        flo = np.stack([b[0][:, :4] for b in boxes], axis=1)
+        fhi = np.stack([b[1][:, :4] for b in boxes], axis=1)
+        assert np.all(real[:, 1:] >= flo) and np.all(real[:, 1:] <= fhi)
         if model.landing[refs.index(key[0]), list(REFERENCES).index(key[1])]:
             for c in (0, 1, 3):
                 assert np.all(hull.lo[:, c] <= real[:, :, c].min(axis=1))
@@ -134,19 +139,34 @@ def test_powers_to_action_is_the_environments_map() -> None:
 
 
 def test_a_step_that_may_rise_above_the_ceiling_at_any_frame_blocks(inner) -> None:
-    """Ends below the ceiling but passes above it mid-step (rising, then falling back):
-    blocked; the same step from lower down is not."""
+    """Ends below the ceiling but passes above it mid-step (rising, then falling back): F_py's
+    `hold_within` blocks it; the same step from lower down is not blocked. The F_py interface
+    equals the one whose box function blocks every step with a frame above the ceiling."""
     model = DescentModel(inner, list(REFERENCES))
     u = np.array([[0.0, 1.0]])  # engine off for the stay at 0: up, then down
-    for py, blocked in ((1.285, True), (1.0, False)):
-        x = Interval(np.array([[0.0, 0.0, py, 0.2, 1.0]]), np.array([[0.01, 0.01, py + 0.01,
-                                                                      0.21, 1.0]]))
-        lo, hi = model._frames(x, u)
-        assert (hi[0, 1:, 2].max() > PY_CEILING) == blocked
-        assert hi[0, -1, 2] < PY_CEILING  # the last frame alone would not tell
-        end = model.end_box(x, u)
-        assert (end.lo[0, 2] > 1e6) == blocked  # the py output blocks
-        assert end.lo[0, 4] == 1.0  # r_next does not: F_r reads no py
+    for py, above in ((1.285, True), (1.0, False)):
+        lo = np.array([[0.0, 0.0, py, 0.2, 1.0]])
+        hi = np.array([[0.01, 0.01, py + 0.01, 0.21, 1.0]])
+        end_lo, end_hi, hull_lo, hull_hi = model.bounds_and_hull(model, lo, hi, u,
+                                                                 OUTER_FRAMES, 0)
+        assert (hull_hi[0, 2] > PY_CEILING) == above
+        assert end_hi[0, 2] < PY_CEILING  # the last frame alone would not tell
+        assert end_lo[0, 4] == end_hi[0, 4] == 1.0  # r_next does not block: F_r reads no py
+    problem = descent_problem(inner, inner.steps["0", "0"].controller.mgr)
+    spec = problem.specs["F_py"]
+    assert spec.hold_within == {"py": (-np.inf, PY_CEILING)} and spec.period == OUTER_FRAMES
+    assert all(not s.hold_within for n, s in problem.specs.items() if n != "F_py")
+
+    def blocked_above(x: Interval, v: np.ndarray) -> Interval:
+        end = model.end_box(x, v)
+        top = model._frames(x, v)[1][:, 1:, 2].max(axis=1) > PY_CEILING
+        end.lo[top, 2], end.hi[top, 2] = 1e9, 1e9
+        return end
+
+    held = abstract(problem.mgr, spec, model, Exhaustive(), model)
+    reference = abstract(problem.mgr, replace(spec, period=1, hold_within={}), model,
+                         Exhaustive(), SoundBox(blocked_above))
+    assert held.meta["held_frame_blocked"] > 0 and held.pred == reference.pred
 
 
 def test_the_ceiling_is_the_environments_region_top() -> None:
@@ -159,11 +179,7 @@ def test_the_reference_component_blocks_only_the_switches_the_inner_loop_refuses
     """F_r reads (r, rn) and sees the slow states as hidden, over their whole domains: it
     blocks the two switches from the reset box that take more than 19 frames (init -> +-a)
     and nothing else, whatever the slow states may do."""
-    from redax.abstraction.build import abstract
-    from redax.models.lander_cascade import descent_problem
-
     problem = descent_problem(inner, inner.steps["0", "0"].controller.mgr)
     model = DescentModel(inner, list(REFERENCES))
-    f_r = abstract(problem.mgr, problem.specs["F_r"], model, Exhaustive(),
-                   SoundBox(model.end_box))
+    f_r = abstract(problem.mgr, problem.specs["F_r"], model, Exhaustive(), model)
     assert f_r.meta["samples"] == 12 and f_r.meta["blocked_samples"] == 2
