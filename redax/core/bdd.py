@@ -483,6 +483,9 @@ class Manager:
 
     def from_node_table(self, table: NodeTable) -> dict[str, Node]:
         """The named roots of a `NodeTable` (its bits must be declared)."""
+        if self.backend == "oxidd":
+            return dict(self._bdd.from_rows(table.bits, table.var, table.low, table.high,
+                                            table.roots))
         nodes = [self._bdd.true]
         bits = [self._bdd.var(b) for b in table.bits]
 

@@ -22,7 +22,7 @@ import functools
 import itertools
 import json
 import os
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 
 import oxidd
 from oxidd.bcdd import BCDDFunction, BCDDManager, BCDDSubstitution
@@ -409,6 +409,27 @@ class OxiddBDD:
 
         named = {name: ref(r.f) for name, r in roots.items()}
         return list(bits), var, low, high, named
+
+    def from_rows(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
+                  high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
+        """The named roots of `node_rows`' rows (the bits must be declared): one `ite` per
+        row on the raw functions, collecting garbage as `run` does."""
+        nodes = [self.m.true()]
+        negs = [self.m.false()]
+        literal = [self._var_f(b) for b in bits]
+        for k, (v, lo, hi) in enumerate(zip(var, low, high, strict=True)):
+            if k % 65536 == 0:
+                self.check()
+            t = negs[hi >> 1] if hi & 1 else nodes[hi >> 1]
+            e = negs[lo >> 1] if lo & 1 else nodes[lo >> 1]
+            try:
+                g = literal[v].ite(t, e)
+            except oxidd.util.DDMemoryError:
+                g = self.run(functools.partial(literal[v].ite, t, e))
+            nodes.append(g)
+            negs.append(~g)
+        return {name: OxNode(negs[r >> 1] if r & 1 else nodes[r >> 1], self)
+                for name, r in roots.items()}
 
     def loads(self, text: str) -> dict[str, OxNode]:
         """Roots from the text of a `dd` JSON dump (declares missing bits, in level order)."""

@@ -146,8 +146,12 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle, version:
         raise PersistError("nothing to save: a bundle needs at least one BDD root")
     if version not in (1, VERSION):
         raise PersistError(f"cannot write format version {version!r}: 1 or {VERSION}")
-    support = sorted({b for r in bundle.roots.values() for b in mgr.support(r)},
-                     key=mgr.level_of)
+    # a reduced BDD's nodes are labelled by its support only, so the table's bits are the
+    # union of the roots' supports (one traversal, not one per root)
+    table = mgr.node_table(bundle.roots) if version == VERSION else None
+    used = table.bits if table is not None else {b for r in bundle.roots.values()
+                                                 for b in mgr.support(r)}
+    support = sorted(used, key=mgr.level_of)
     body: JSONObject = {
         "format": FORMAT,
         "library_version": __version__,
@@ -156,8 +160,7 @@ def write_bundle(path: str | os.PathLike, mgr: Manager, bundle: Bundle, version:
         "order": [*support],
         "payload": bundle.payload,
     }
-    data = _json_file(mgr, bundle, body) if version == 1 else encode(
-        body, mgr.node_table(bundle.roots))
+    data = _json_file(mgr, bundle, body) if table is None else encode(body, table)
     def write(fh: BinaryIO) -> None:
         fh.write(data)
 
