@@ -22,8 +22,10 @@ import functools
 import itertools
 import json
 import os
+import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 
+import numpy as np
 import oxidd
 from oxidd.bcdd import BCDDFunction, BCDDManager, BCDDSubstitution
 
@@ -381,34 +383,41 @@ class OxiddBDD:
     def node_rows(self, roots: Mapping[str, OxNode]
                   ) -> tuple[list[str], list[int], list[int], list[int], dict[str, int]]:
         """`Manager.node_table`'s rows of `roots` (bits, var, low, high, roots): row k is
-        `ite(bits[var], high, low)`, a reference `2 row + complemented`, 0 true and 1 false."""
-        bits: dict[str, int] = {}
-        var: list[int] = []
-        low: list[int] = []
-        high: list[int] = []
-        memo: dict[BCDDFunction, int] = {}
+        `ite(bits[var], high, low)`, a reference `2 row + complemented`, 0 true and 1 false.
+
+        oxidd writes the nodes itself (an ASCII DDDMP file, children first, then-edges
+        regular): DDDMP node `i >= 2` is row `i - 1`, its reference `+-j` is `2 (j - 1)`, plus 1
+        when negative, and its variable field indexes the support in level order."""
         t, f = self.m.true(), self.m.false()
+        named = {n: r.f for n, r in roots.items() if r.f != t and r.f != f}
+        constants = {n: int(r.f == f) for n, r in roots.items() if n not in named}
+        if not named:
+            return [], [], [], [], constants
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "roots.dddmp")
+            self.m.export_dddmp_with_names(path, [(g, f"r{k}") for k, g in
+                                                  enumerate(named.values())], ascii=True)
+            with open(path, "rb") as fh:
+                text = fh.read()
+        head, _, body = text.partition(b"\n.nodes\n")
+        fields = dict(line.split(b" ", 1) for line in head.split(b"\n") if b" " in line)
+        ids = [int(v) for v in fields[b".ids"].split()]
+        levels = [int(v) for v in fields[b".permids"].split()]
+        bits = [self.names[i] for _, i in sorted(zip(levels, ids, strict=True))]
+        first = body.index(b"\n") + 1  # line "1 T 0 0": the constant, row 0
+        rows = np.fromstring(body[first:body.rindex(b".end")].decode(), dtype=np.int64,
+                             sep=" ").reshape(-1, 4)
 
-        def ref(g: BCDDFunction) -> int:
-            if g == t:
-                return 0
-            if g == f:
-                return 1
-            hit = memo.get(g)
-            if hit is None:
-                other = memo.get(~g)
-                if other is not None:
-                    return other ^ 1
-                level, hi, lo = _children(g)
-                r_lo, r_hi = ref(lo), ref(hi)
-                var.append(bits.setdefault(self.var_at_level(level), len(bits)))
-                low.append(r_lo)
-                high.append(r_hi)
-                hit = memo[g] = 2 * len(var)
-            return hit
+        def refs(ids: np.ndarray) -> np.ndarray:
+            return 2 * (np.abs(ids) - 1) + (ids < 0)
 
-        named = {name: ref(r.f) for name, r in roots.items()}
-        return list(bits), var, low, high, named
+        if not np.array_equal(rows[:, 0], np.arange(2, len(rows) + 2)) or np.any(rows[:, 2] < 0):
+            raise EngineError("oxidd's DDDMP export is not numbered 2, 3, ... with regular "
+                              "then-edges")
+        top = refs(np.array([int(v) for v in fields[b".rootids"].split()])).tolist()
+        found = {**constants, **dict(zip(named, top, strict=True))}
+        return (bits, rows[:, 1].tolist(), refs(rows[:, 3]).tolist(), refs(rows[:, 2]).tolist(),
+                {n: found[n] for n in roots})
 
     def from_rows(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
                   high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
