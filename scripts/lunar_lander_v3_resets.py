@@ -1,10 +1,25 @@
 """The reset distribution of Gymnasium's LunarLander-v3 (continuous), over seeds 0..n-1.
 
-Per observation component: min, max and the 0.1/1/50/99/99.9 percentiles of
+Per observation component: min, max, mean and the 0.1/1/50/99/99.9 percentiles of
 `env.reset(seed=i)`. Writes JSON to `--out` and prints a table. Needs Box2D
 (`pip install -e '.[box2d]'`).
 
     PYTHONPATH=. python scripts/lunar_lander_v3_resets.py --seeds 10000
+
+Measured with that command (Gymnasium 1.4.0, box2d 2.3.10; wall 4.3 s, cpu 4.2 s), over seeds
+0..9999 (the observation after reset's own first step; no seed starts with a leg down):
+
+                  min       max      mean
+    px       -0.00798   0.00798  -0.00002
+    py        1.39822   1.42242   1.41019
+    vx       -0.80845   0.80835  -0.00209
+    vy       -0.56435   0.51104  -0.03230
+    theta    -0.00924   0.00926   0.00003
+    omega    -0.18310   0.18313   0.00047
+    leg_left  0         0         0
+    leg_right 0         0         0
+
+All lie inside redax.models.lunar_lander_v3.DOMAIN.
 """
 
 from __future__ import annotations
@@ -33,11 +48,11 @@ def resets(n: int) -> np.ndarray:
 
 
 def summary(obs: np.ndarray) -> dict[str, dict[str, float]]:
-    """Min, max and percentiles per component."""
+    """Min, max, mean and percentiles per component."""
     out = {}
     for j, name in enumerate(NAMES):
         col = obs[:, j].astype(float)
-        row = {"min": float(col.min()), "max": float(col.max())}
+        row = {"min": float(col.min()), "max": float(col.max()), "mean": float(col.mean())}
         row.update({f"p{q:g}": float(np.percentile(col, q)) for q in PERCENTILES})
         out[name] = row
     return out
@@ -54,7 +69,7 @@ def main() -> None:
     obs = resets(args.seeds)
     table = summary(obs)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    cols = ["min", *(f"p{q:g}" for q in PERCENTILES), "max"]
+    cols = ["min", *(f"p{q:g}" for q in PERCENTILES), "max", "mean"]
     print(f"{'':10s}" + "".join(f"{c:>11s}" for c in cols))
     for name, row in table.items():
         print(f"{name:10s}" + "".join(f"{row[c]:11.5f}" for c in cols))
