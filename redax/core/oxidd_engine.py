@@ -387,7 +387,8 @@ class OxiddBDD:
 
         oxidd writes the nodes itself (an ASCII DDDMP file, children first, then-edges
         regular): DDDMP node `i >= 2` is row `i - 1`, its reference `+-j` is `2 (j - 1)`, plus 1
-        when negative, and its variable field indexes the support in level order."""
+        when negative, and its variable field indexes the support in level order. The file
+        goes to the system's temporary directory (about 25 bytes a node) and is removed."""
         t, f = self.m.true(), self.m.false()
         named = {n: r.f for n, r in roots.items() if r.f != t and r.f != f}
         constants = {n: int(r.f == f) for n, r in roots.items() if n not in named}
