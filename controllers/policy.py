@@ -125,6 +125,7 @@ class ControllerPolicy:
         if not controller.levels:
             raise ControllerError("the controller has no winning states")
         self.controller: MemorylessController | None = controller
+        self._bundle: bytes | None = None  # the saved controller, made by the first pickle
         self.state_names = list(controller.states)
         self.control_names = list(controller.controls)
         self.shape = controller.shape
@@ -431,10 +432,13 @@ class ControllerPolicy:
     # ------------------------------------------------------------------ pickling
     def __getstate__(self) -> dict[str, object]:
         """The policy without its CUDD manager: the dense tables, or the controller as a
-        saved bundle (bytes) when lookups go through the BDDs."""
+        saved bundle (bytes) when lookups go through the BDDs. The bundle is made once and
+        kept: the controller never changes, so later pickles (and pickles of the copies)
+        reuse it."""
+        if not self.dense and self._bundle is None:
+            self._bundle = _bundle_of(self._lookup())
         state = dict(self.__dict__)
         state["controller"] = None
-        state["_bundle"] = None if self.dense else _bundle_of(self._lookup())
         state["_cache"] = {}
         return state
 
@@ -450,10 +454,9 @@ class ControllerPolicy:
         return new
 
     def __setstate__(self, state: dict[str, object]) -> None:
-        bundle = state.pop("_bundle")
         self.__dict__.update(state)
-        if isinstance(bundle, bytes):  # None: the dense tables decide
-            self.controller = _controller_of(bundle)
+        if isinstance(self._bundle, bytes):  # None: the dense tables decide
+            self.controller = _controller_of(self._bundle)
 
     def __repr__(self) -> str:
         mode = "dense" if self.dense else "bdd"

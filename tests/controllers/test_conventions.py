@@ -135,6 +135,29 @@ def test_policies_pickle_without_the_manager(dubins, max_cells):
         assert copy.controller.winning_set.count() == c.winning_set.count()
 
 
+def test_a_bdd_policy_saves_its_controller_once_for_all_its_pickles(dubins, monkeypatch):
+    """The bundle a pickle carries is made by the policy's first pickle and reused by later
+    pickles and by the copies' own pickles (the controller never changes); every copy decides
+    as the policy does."""
+    import controllers.policy as policy_module
+
+    saved = []
+    real = policy_module._bundle_of
+    monkeypatch.setattr(policy_module, "_bundle_of", lambda c: saved.append(c) or real(c))
+    policy = ControllerPolicy(dubins.controller, action_map=dubins_action, max_cells=1000,
+                              on_outside="fallback", fallback_action=[0.25, 0.0])
+    assert not policy.dense
+    first = pickle.loads(pickle.dumps(policy))
+    second = pickle.loads(pickle.dumps(policy))
+    third = pickle.loads(pickle.dumps(first))
+    assert saved == [dubins.controller]
+    points = _points(300, seed=4)
+    for c in (first, second, third):
+        assert c.controller is not None and c.controller.mgr is not dubins.controller.mgr
+        for a, b in zip(_decisions(policy, points), _decisions(c, points), strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_deep_copies_share_the_controller_and_own_their_generator(dubins):
     policy = ControllerPolicy(dubins.controller, action_map=dubins_action, choice="random",
                               seed=5, on_outside="fallback", fallback_action=[0.25, 0.0])
