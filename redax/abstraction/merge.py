@@ -23,12 +23,12 @@ whether that happened.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from redax.abstraction.samplers import Axis
-from redax.core.bdd import Manager, Node
+from redax.core.bdd import Manager, Node, balanced
 
 MAX_TABLE_BITS = 24
 _BIG = np.int64(1) << 40
@@ -36,18 +36,6 @@ _BIG = np.int64(1) << 40
 
 def _split(lo: int, hi: int, m: int) -> list[tuple[int, int]]:
     return [(lo, hi)] if hi < m else [(lo, m - 1), (0, hi - m)]
-
-
-def balanced(items: list[Node], op: Callable[[Node, Node], Node], unit: Node) -> Node:
-    """Fold an associative operation as a balanced tree."""
-    if not items:
-        return unit
-    while len(items) > 1:
-        nxt = [op(items[k], items[k + 1]) for k in range(0, len(items) - 1, 2)]
-        if len(items) % 2:
-            nxt.append(items[-1])
-        items = nxt
-    return items[0]
 
 
 class RangeBDDs:

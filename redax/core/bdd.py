@@ -22,7 +22,7 @@ import io
 import os
 import re
 import warnings
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, Self
 
@@ -511,6 +511,20 @@ class Manager:
     def raw(self) -> Any:
         """The underlying engine manager, for backend-specific tuning only."""
         return self._bdd
+
+
+def balanced(items: Sequence[Node], op: Callable[[Node, Node], Node], unit: Node) -> Node:
+    """Fold an associative operation as a balanced tree (`unit` for no items): each node takes
+    part in log2(n) operations, not in up to n as in a left fold."""
+    level = list(items)
+    if not level:
+        return unit
+    while len(level) > 1:
+        nxt = [op(level[k], level[k + 1]) for k in range(0, len(level) - 1, 2)]
+        if len(level) % 2:
+            nxt.append(level[-1])
+        level = nxt
+    return level[0]
 
 
 def is_memory_error(exc: BaseException) -> bool:

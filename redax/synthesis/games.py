@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from types import TracebackType
 from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
 
-from redax.core.bdd import Node, is_memory_error
+from redax.core.bdd import Node, balanced, is_memory_error
 from redax.core.interface import Interface
 from redax.core.order_probe import order_probe
 from redax.core.progress import progress_bar
@@ -407,8 +407,9 @@ class _Driver:
             return None
 
 
-ReachState = tuple[Node, list[Node], Node | None]
-"""A reach game's bookkeeping: the allowed pairs, the basins B_0 ⊆ ... ⊆ B_k, the last pairs."""
+ReachState = tuple[list[Node], list[Node], Node | None]
+"""A reach game's bookkeeping: the allowed pairs of each new layer `B_{k+1} \\ B_k` (disjoint
+in the state; their union is the controller's), the basins B_0 ⊆ ... ⊆ B_k, the last pairs."""
 
 
 class _ReachLike(_Game[ReachState]):
@@ -422,28 +423,36 @@ class _ReachLike(_Game[ReachState]):
                                  "one cell holds none: widen it or add bits)")
 
     def _start(self, z: Node) -> ReachState:
-        return self.mgr.false, [], None
+        return [], [], None
 
     def _advance(self, state: ReachState, z: Node, znew: Node, pairs: Node) -> ReachState:
-        allowed, basins, _ = state
+        """Keep the new layer's pairs apart: or-ing each into one growing BDD costs that BDD's
+        size on every step (a quarter of the lander's outer game); `_allowed` joins them once."""
+        layers, basins, _ = state
         known = basins[-1] if basins else self.mgr.false
         fresh = znew & ~known
-        return allowed | (pairs & fresh), [*basins, known | znew], pairs
+        return [*layers, pairs & fresh], [*basins, known | znew], pairs
+
+    def _allowed(self, layers: list[Node]) -> Node:
+        """The union of the layers' pairs, as a balanced tree of ors."""
+        return balanced(layers, lambda a, b: a | b, self.mgr.false)
 
     def _state_roots(self, state: ReachState) -> dict[str, Node]:
-        allowed, basins, last = state
-        roots = {"allowed": allowed, **{f"basin_{k}": b for k, b in enumerate(basins)}}
+        layers, basins, last = state
+        roots = {"allowed": self._allowed(layers),
+                 **{f"basin_{k}": b for k, b in enumerate(basins)}}
         return roots if last is None else {**roots, "last": last}
 
     def _state_from(self, roots: dict[str, Node], steps: int) -> ReachState:
         try:
             basins = [roots[f"basin_{k}"] for k in range(steps)]
-            return roots["allowed"], basins, roots.get("last")
+            return [roots["allowed"]], basins, roots.get("last")
         except KeyError as exc:
             raise SynthesisError(f"the checkpoint lacks the game state {exc}") from exc
 
     def _controller(self, state: ReachState, z: Node, sound: bool) -> MemorylessController:
-        allowed, basins, last = state
+        layers, basins, last = state
+        allowed = self._allowed(layers)
         target = self.sets["target"].pred
         if basins:
             stay = last if last is not None else self.mgr.false
