@@ -81,7 +81,8 @@ class GameResult:
 
 class Iteration(NamedTuple):
     """One step of `_Game.iterates`: the new iterate `z = Z_{k+1}`, the pairs `pairs(Z_k)` it
-    came from, its record, and whether it is the fixed point (the iteration then ends)."""
+    came from (on the states the game keeps them for, `_Game._kept`), its record, and whether
+    it is the fixed point (the iteration then ends)."""
 
     z: Node
     pairs: Node
@@ -165,6 +166,10 @@ class _Game(_Sets, Generic[S]):
         """The next iterate from the current one `z` and the predecessor `pre` of `z`."""
         raise NotImplementedError
 
+    def _kept(self, z: Node, pairs: Node) -> Node:
+        """The part of `pairs(z)` that the update and the bookkeeping read: all of it."""
+        return pairs
+
     def _start(self, z: Node) -> S:
         """The bookkeeping before the first iteration from `Z_0 = z`."""
         raise NotImplementedError
@@ -199,12 +204,14 @@ class _Game(_Sets, Generic[S]):
         while True:
             t0 = time.perf_counter()
             pairs = cpre.pairs_node(z)
-            znew = self._update(z, mgr.exist(ubits, pairs))
+            kept = self._kept(z, pairs)
+            znew = self._update(z, mgr.exist(ubits, kept))
             fixed = znew == z and not cpre.on_fixed_point()
             step += 1
             if probe is not None and not probe.done:
                 probe.measured(znew, pairs)
-            yield Iteration(znew, pairs, self._record(step, znew, time.perf_counter() - t0,
+            del pairs
+            yield Iteration(znew, kept, self._record(step, znew, time.perf_counter() - t0,
                                                       cpre.last_coarsened), fixed)
             if fixed:
                 return
@@ -424,6 +431,12 @@ class _ReachLike(_Game[ReachState]):
 
     def _start(self, z: Node) -> ReachState:
         return [], [], None
+
+    def _kept(self, z: Node, pairs: Node) -> Node:
+        """`pairs & (~z | T)`: a state won before keeps its earlier pairs, so only the states
+        not yet won (whose pairs make the new layer) and the target (whose pairs the controller
+        keeps as the last iteration's) are needed. The update is the same, `z` being in it."""
+        return pairs & (~z | self.sets["target"].pred)
 
     def _advance(self, state: ReachState, z: Node, znew: Node, pairs: Node) -> ReachState:
         """Keep the new layer's pairs apart: or-ing each into one growing BDD costs that BDD's
