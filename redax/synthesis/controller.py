@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from redax.core.bdd import Manager, Node, bit_name
-from redax.core.dense import grid_table
+from redax.core.dense import grid_first, grid_tables
 from redax.core.interface import Interface
 from redax.core.spaces import DiscreteSet, EmbeddedGrid, Space
 from redax.core.types import JSONObject
@@ -253,8 +253,7 @@ class MemorylessController:
 
     def allowed_table(self, max_cells: int = 4_000_000) -> np.ndarray:
         """Dense boolean array `table[*cell, j]`: is input `inputs()[j]` allowed in the cell."""
-        sets = self.input_sets()
-        return np.stack([self.dense(s, max_cells) for s in sets], axis=-1)
+        return np.stack(self.dense_all(self.input_sets(), max_cells), axis=-1)
 
     def level_counts(self) -> list[int]:
         """The number of valid cells first won at each level, `|B_j minus B_(j-1)|`, by BDD
@@ -270,23 +269,30 @@ class MemorylessController:
 
     def level_table(self, max_cells: int = 4_000_000) -> np.ndarray:
         """Dense int array of the level of every cell, -1 outside the winning set."""
-        out = np.full(self.shape, -1, dtype=np.int32)
-        for j in range(len(self.levels) - 1, -1, -1):
-            out[self.dense(self.levels[j], max_cells)] = j
-        return out
+        self._dense_size(max_cells)
+        return grid_first(self.mgr, self.levels, self._variables())
 
     def dense(self, node: Node, max_cells: int = 4_000_000) -> np.ndarray:
         """A BDD over the state bits as a dense boolean array indexed by cell indices."""
-        mgr = self.mgr
+        return self.dense_all([node], max_cells)[0]
+
+    def dense_all(self, nodes: Sequence[Node], max_cells: int = 4_000_000) -> list[np.ndarray]:
+        """`dense` of each of `nodes`, from one export of their shared nodes (`PrecisionError`
+        where one reads other bits than the state bits)."""
+        self._dense_size(max_cells)
+        return grid_tables(self.mgr, nodes, self._variables())
+
+    def _dense_size(self, max_cells: int) -> None:
+        """Refuse dense tables of more than `max_cells` codes."""
         n = len(self.state_bits)
         if (1 << n) > max_cells:
             raise ControllerError(f"a dense table over {n} state bits ({1 << n} codes) exceeds "
                                   f"max_cells = {max_cells}; level_counts() and the BDD "
                                   "queries (is_winning, level, allowed_inputs) need none")
-        extra = mgr.support(node) - self._bit_set
-        if extra:
-            raise ControllerError(f"the set depends on {sorted(extra)}, which are not state bits")
-        return grid_table(mgr, node, [(x, s, self.prec[x]) for x, s in self.states.items()])
+
+    def _variables(self) -> list[tuple[str, Space, int]]:
+        """The states as `(name, space, bits)` at the controller's precision."""
+        return [(x, s, self.prec[x]) for x, s in self.states.items()]
 
 
 def with_stay(reach: MemorylessController, stay: MemorylessController) -> MemorylessController:
