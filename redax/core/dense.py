@@ -80,10 +80,10 @@ class _References:
                 cur = np.tile(cur, 1 << (n - k))
                 break
             at = np.flatnonzero(pos == k)
-            lo, hi = cur.copy(), cur.copy()
             there = cur[at]
-            lo[at], hi[at] = self.low[there], self.high[there]
-            cur = np.concatenate([lo, hi])
+            nxt = np.concatenate([cur, cur])
+            nxt[at], nxt[at + len(cur)] = self.low[there], self.high[there]
+            cur = nxt
         return cur == 0
 
 
@@ -116,11 +116,8 @@ def grid_first(mgr: Manager, nodes: Sequence[Node],
         return np.array(hits[0] if hits else -1, dtype=np.int32)
     flats, perm = _sweeps(mgr, nodes, grid.bits)
     first = np.full(1 << len(grid.bits), -1, dtype=np.int32)
-    seen = np.zeros(len(first), dtype=bool)
     for k, flat in enumerate(flats):
-        new = flat & ~seen
-        first[new] = k
-        seen |= flat
+        first[flat & (first < 0)] = k
     return grid.cells(first, perm)
 
 

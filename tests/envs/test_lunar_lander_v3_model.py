@@ -120,3 +120,13 @@ def test_invalid_inputs_raise() -> None:
         mdl.frame(np.zeros((2, 5)), 0.0, 0.0)
     with pytest.raises(SpaceError, match="scalar or"):
         mdl.disturbance(np.zeros(3), np.zeros(2))
+
+
+def test_the_worst_case_of_full_main_power_still_falls() -> None:
+    """The premise of `scripts/lunar_lander_v3_worst_case.py`: level, at full main power, the
+    enclosure's lowest next vy is below vy, both with the measured bound and with the engine's
+    dispersion alone (thrust factor 0.5: less than the weight)."""
+    x = np.array([[0.0, 1.0, 0.0, -0.1, 0.0, 0.0]])
+    box = mdl.frame_box(Interval(x, x), 1.0, 0.0)
+    assert box.lo[0, 3] < x[0, 3] - 0.007  # -0.00746 per frame
+    assert 0.5 * mdl.E + mdl.G < -0.003  # -0.00336 per frame
