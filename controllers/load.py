@@ -1,14 +1,17 @@
 """One call from a saved file to a policy: `load_policy(path)`.
 
 A cascade file (`redax.pipeline.cascade_file`) becomes a `CascadePolicy` flying the model it names
-in its metadata (`extra["model"]`, see CASCADE_MODELS); a controller file becomes a
+in its metadata (`extra["model"]`, see CASCADE_MODELS), which pickles as the file's bytes
+(`SavedCascadePolicy`); a controller file becomes a
 `ControllerPolicy` with the action table, costs and idle controls its metadata holds
 (`controllers.closed_loop`), as `redax rollout` replays it.
 """
 
 from __future__ import annotations
 
+import copy
 import os
+import tempfile
 from typing import TypedDict, Unpack
 
 import numpy as np
@@ -20,7 +23,7 @@ from redax.errors import PersistError
 from redax.files.persist import read_document
 from redax.models.lander_cascade import flight_action, free_flight, side_cost
 from redax.models.lander_model import powers_to_action
-from redax.pipeline.cascade_file import KIND, load_cascade
+from redax.pipeline.cascade_file import KIND, SavedCascade, load_cascade
 from redax.synthesis.controller_files import load_controller
 
 
@@ -50,6 +53,40 @@ states (in the outer controller's order, without `r`) and of the fast states, th
 (outer, inner) input pair, the idle action, the inner cost, and the free-flight predictor."""
 
 
+class SavedCascadePolicy(CascadePolicy):
+    """A `CascadePolicy` read from a cascade file. It pickles as the file's bytes and the
+    policy's memory (`__reduce__`), and a copy loads those bytes again: saving the controllers
+    anew would cost as much as the file did (half a minute for the lander's 6-million-node
+    outer controller), for the same result."""
+
+    def __init__(self, saved: SavedCascade, model: CascadeModel, source: bytes) -> None:
+        super().__init__(saved.outer, saved.inner, saved.references, saved.initial,
+                         saved.period, model["slow"], model["fast"], model["action_of"],
+                         model["idle_action"], model["cost"], saved.start_box,
+                         model["free_flight"])
+        self.meta = saved.extra
+        self.source = source
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (policy_of_bytes, (self.source,), {"_state": self._state,
+                                                  "last_info": self.last_info})
+
+    def __deepcopy__(self, memo: dict[int, object]) -> SavedCascadePolicy:
+        """A deep copy of every attribute, as of any `CascadePolicy` (not a reload)."""
+        new = object.__new__(type(self))
+        new.__dict__.update(copy.deepcopy(self.__dict__, memo))
+        return new
+
+
+def policy_of_bytes(source: bytes) -> CascadePolicy | ControllerPolicy:
+    """`load_policy` of a saved file's bytes."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "policy.redax")
+        with open(path, "wb") as fh:
+            fh.write(source)
+        return load_policy(path)
+
+
 def load_policy(path: str | os.PathLike, **options: Unpack[LoadOptions]
                 ) -> CascadePolicy | ControllerPolicy:
     """The frame-rate policy of a saved cascade, or the policy of a saved controller
@@ -62,12 +99,8 @@ def load_policy(path: str | os.PathLike, **options: Unpack[LoadOptions]
         if model not in CASCADE_MODELS:
             raise PersistError(f"{os.fspath(path)!r} is a cascade for the model {model!r}, "
                                f"which this redax cannot fly (known: {list(CASCADE_MODELS)})")
-        m = CASCADE_MODELS[model]
-        policy = CascadePolicy(saved.outer, saved.inner, saved.references, saved.initial,
-                               saved.period, m["slow"], m["fast"], m["action_of"],
-                               m["idle_action"], m["cost"], saved.start_box, m["free_flight"])
-        policy.meta = saved.extra
-        return policy
+        with open(path, "rb") as fh:
+            return SavedCascadePolicy(saved, CASCADE_MODELS[model], fh.read())
     if kind != "controller":
         raise PersistError(f"{os.fspath(path)!r} holds a {kind!r}; load_policy reads "
                            "controllers and cascades")

@@ -6,11 +6,15 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import subprocess
 import sys
+from copy import deepcopy
+
+import numpy as np
 
 from controllers.cascade_policy import CascadePolicy
-from controllers.load import load_policy
+from controllers.load import SavedCascadePolicy, load_policy
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "lunar_lander.py")
@@ -36,6 +40,19 @@ def test_a_step_capped_cascade_run_writes_its_summary_and_one_loadable_file(tmp_
     assert s["winning_states"] > s["target_states"] > 0
     policy = load_policy(out / "controller.redax")
     assert isinstance(policy, CascadePolicy) and policy.period == 19
+    # a loaded cascade pickles as its file's bytes and its memory, and its copy acts the same
+    policy.reset()
+    obs = np.array([0.05, 1.2, 0.1, -0.2, 0.02, 0.01])
+    policy(obs)
+    blob = pickle.dumps(policy)
+    assert len(blob) < (out / "controller.redax").stat().st_size + 4096
+    copy = pickle.loads(blob)
+    assert isinstance(copy, SavedCascadePolicy)
+    assert np.array_equal(copy._state, policy._state, equal_nan=True)
+    nxt = obs + 0.001
+    assert np.array_equal(copy(nxt), policy(nxt)) and copy.last_info == policy.last_info
+    deep = deepcopy(policy)
+    assert deep.tables is not policy.tables and np.array_equal(deep(nxt), policy(nxt))
     assert "from env.reset()" in proc.stdout
 
 
