@@ -24,12 +24,16 @@ import json
 import os
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from typing import TypeVar
 
 import numpy as np
 import oxidd
 from oxidd.bcdd import BCDDFunction, BCDDManager, BCDDSubstitution
 
+from redax.core.dddmp_text import write_dddmp
 from redax.errors import BDDMemoryError, EngineError
+
+_T = TypeVar("_T")
 
 BYTES_PER_NODE = 36
 """Bytes per inner node slot of oxidd's store and unique table (measured: 35 bytes of resident
@@ -142,7 +146,7 @@ class OxiddBDD:
         return OxNode(self.m.false(), self)
 
     # -------------------------------------------------------------- memory
-    def run(self, op: Callable[[], BCDDFunction]) -> BCDDFunction:
+    def run(self, op: Callable[[], _T]) -> _T:
         """`op()`, collecting garbage when due, and once more before a full store gives up."""
         self.ops += 1
         if self.ops >= self.check_every:
@@ -422,8 +426,30 @@ class OxiddBDD:
 
     def from_rows(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
                   high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
-        """The named roots of `node_rows`' rows (the bits must be declared): one `ite` per
-        row on the raw functions, collecting garbage as `run` does."""
+        """The named roots of `node_rows`' rows (the bits must be declared). oxidd imports
+        them from a DDDMP file (`redax.core.dddmp_text`, 4x faster than a Python `ite` per
+        row) when DDDMP can say them: the bits in level order in this manager and every
+        then-edge regular, as oxidd and CUDD write them; otherwise one `ite` per row."""
+        named = {n: r for n, r in roots.items() if r > 1}
+        levels = [self.level_of_var(b) for b in bits]
+        if not named or levels != sorted(levels) or np.any(np.asarray(high) & 1):
+            return self._from_rows_by_ite(bits, var, low, high, roots)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "rows.dddmp")
+            with open(path, "wb") as fh:
+                write_dddmp(fh, var, low, high, list(named.values()), len(bits))
+            support = [self._var_id(b) for b in bits]
+            imported = self.run(lambda: self.m.import_dddmp(oxidd.util.DDDMPFile(path),
+                                                            support))
+        found = dict(zip(named, imported, strict=True))
+        t, f = self.m.true(), self.m.false()
+        return {n: OxNode(found[n] if n in found else (f if r else t), self)
+                for n, r in roots.items()}
+
+    def _from_rows_by_ite(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
+                          high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
+        """`from_rows` by one `ite` per row on the raw functions, collecting garbage as `run`
+        does."""
         nodes = [self.m.true()]
         negs = [self.m.false()]
         literal = [self._var_f(b) for b in bits]

@@ -50,7 +50,7 @@ def encode(header: Mapping[str, JSON], table: NodeTable) -> bytes:
     var_t, ref_t = _smallest(table.var), _smallest(table.low + table.high)
     columns = [np.asarray(table.var, dtype=var_t), np.asarray(table.low, dtype=ref_t),
                np.asarray(table.high, dtype=ref_t)]
-    blob = zlib.compress(b"".join(c.tobytes() for c in columns), 6)
+    blob = zlib.compress(b"".join(c.tobytes() for c in columns), 1)
     body: JSONObject = {**header, "format_version": VERSION, "bits": [*table.bits],
                         "roots": {**table.roots},
             "nodes": {"count": len(table.var), "var": var_t.str, "ref": ref_t.str,
