@@ -51,9 +51,11 @@ LANDING_TARGET = {"py": (-0.1875, 0.0), "px": (-0.109375, 0.109375), "vx": (-0.1
                   "theta": (-0.25, 0.25), "omega": (-0.25, 0.25)}
 IDLE = {"u1": 0.0, "u2": 0.0}
 """Engines off: the controls a policy falls back to outside its winning set."""
-LANDER_ORDER = ("u2", "omega", "theta", "vx", "px", "u1", "py", "vy")
-"""The variable order of `lander_problem`: the horizontal chain on top, the vertical pair below
-(the basins couple them only through the time left before touchdown, kept at the bottom)."""
+LANDER_ORDER = ("theta", "omega", "u2", "u1", "vx", "vy", "py", "px")
+"""The variable order of `lander_problem`: the attitude and the controls on top (every component
+reads them), then the velocities, the positions at the bottom. The fastest of 31 orders on the
+`tiny` preset (`scripts/bench_orders.py`, 5.95 s CPU against 8.72 s for the order before it,
+the horizontal chain on top), and on `small` 8.1 s against 11.4 s."""
 
 
 @dataclass(frozen=True)
