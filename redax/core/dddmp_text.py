@@ -17,6 +17,8 @@ from typing import BinaryIO
 import numpy as np
 import numpy.typing as npt
 
+from redax.errors import EngineError
+
 BLOCK_ROWS = 1 << 20
 """Rows formatted at once (about 50 MB of text and digits)."""
 _SPACE, _MINUS, _ZERO = ord(" "), ord("-"), ord("0")
@@ -33,7 +35,7 @@ def _field_width(values: np.ndarray) -> int:
     """Characters that every value of `values` fits in, a sign and one leading space."""
     biggest = int(np.abs(values).max()) if len(values) else 0
     if biggest >= 2 ** 32:
-        raise ValueError(f"a DDDMP field of {biggest} exceeds the 32-bit node numbers")
+        raise EngineError(f"a DDDMP field of {biggest} exceeds the 32-bit node numbers")
     return len(str(biggest)) + 2
 
 
@@ -57,7 +59,7 @@ def ascii_columns(columns: Sequence[np.ndarray], widths: Sequence[int]) -> bytes
     return np.hstack(parts).tobytes()
 
 
-def write_dddmp(fh: BinaryIO, var: Sequence[int], low: Sequence[int], high: Sequence[int],
+def write_dddmp(fh: BinaryIO, var: npt.ArrayLike, low: npt.ArrayLike, high: npt.ArrayLike,
                 roots: Sequence[int], support: int) -> None:
     """Write the table's rows and the references `roots` as an ASCII DDDMP file to `fh`; the
     support variables are numbered 0 .. `support` - 1 in level order."""

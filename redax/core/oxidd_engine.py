@@ -432,12 +432,14 @@ class OxiddBDD:
         then-edge regular, as oxidd and CUDD write them; otherwise one `ite` per row."""
         named = {n: r for n, r in roots.items() if r > 1}
         levels = [self.level_of_var(b) for b in bits]
-        if not named or levels != sorted(levels) or np.any(np.asarray(high) & 1):
+        then = np.asarray(high, dtype=np.int64)  # converted once, for the check and the text
+        if not named or levels != sorted(levels) or np.any(then & 1):
             return self._from_rows_by_ite(bits, var, low, high, roots)
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "rows.dddmp")
             with open(path, "wb") as fh:
-                write_dddmp(fh, var, low, high, list(named.values()), len(bits))
+                write_dddmp(fh, np.asarray(var, dtype=np.int64), np.asarray(low, dtype=np.int64),
+                            then, list(named.values()), len(bits))
             support = [self._var_id(b) for b in bits]
             imported = self.run(lambda: self.m.import_dddmp(oxidd.util.DDDMPFile(path),
                                                             support))

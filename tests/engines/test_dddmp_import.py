@@ -13,8 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from redax.core.bdd import Manager
-from redax.core.dddmp_text import ascii_columns
+from redax.core.dddmp_text import ascii_columns, write_dddmp
 from redax.core.spaces import DynamicCover
+from redax.errors import EngineError
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("oxidd") is None,
                                 reason="needs redax[oxidd]")
@@ -60,3 +61,9 @@ def test_a_table_reads_back_as_the_same_functions(rows) -> None:
                 cube = dict(zip(bits, row, strict=True))
                 assert (back[name] & fresh.cube(cube) == fresh.false) == \
                     (r & mgr.cube(cube) == mgr.false), (order, name, row)
+
+
+def test_a_node_number_past_32_bits_is_refused_by_name(tmp_path) -> None:
+    with open(tmp_path / "big.dddmp", "wb") as fh, \
+            pytest.raises(EngineError, match="exceeds the 32-bit node numbers"):
+        write_dddmp(fh, [0], [0], [2 ** 33], [2], 1)
