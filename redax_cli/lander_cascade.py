@@ -30,6 +30,7 @@ from redax.models.lander_cascade import (
     CONTACT_HEIGHT,
     DESCENT_BITS,
     LanderCascade,
+    cascade_manager,
     synthesize_lander_cascade,
 )
 from redax.pipeline.cascade_file import save_cascade
@@ -59,7 +60,7 @@ def run_cascade(args: argparse.Namespace, folder: OutputFolder) -> dict[str, obj
     """Synthesize, save, load back and fly the cascade into `folder`; the summary (the caller
     writes it)."""
     progress = not args.no_progress
-    mgr = Manager()
+    mgr = cascade_manager()
     cascade = synthesize_lander_cascade(mgr=mgr, steps=args.steps, progress=progress)
     game = cascade.game
     env_kwargs: JSONObject = {"engine_noise": args.engine_noise}

@@ -158,6 +158,9 @@ class Manager:
             instead).
         threads: oxidd's worker threads (None: `REDAX_BDD_THREADS`, or 1); other engines use
             one.
+        cache_entries: oxidd's apply-cache entries (None: sized at the first operation from
+            the bits declared by then, `redax.core.oxidd_engine.cache_entries_for`); CUDD
+            sizes its own cache as it goes.
     """
 
     def __init__(
@@ -167,6 +170,7 @@ class Manager:
         max_memory: int | None = None,
         reordering: bool = False,
         threads: int | None = None,
+        cache_entries: int | None = None,
     ) -> None:
         backend = default_engine(reordering) if backend is None else backend
         if backend not in ENGINES:
@@ -191,7 +195,8 @@ class Manager:
                                   "pip install 'redax[oxidd]'") from None
             self.threads = _default_threads() if threads is None else threads
             # The engine's own manager: an `OxiddBDD`, or dd's (untyped) `BDD`.
-            self._bdd: Any = OxiddBDD(threads=self.threads, max_memory=max_memory)
+            self._bdd: Any = OxiddBDD(threads=self.threads, max_memory=max_memory,
+                                      cache_entries=cache_entries)
         else:
             self._bdd = _cudd().BDD() if backend == "cudd" else _autoref().BDD()
         self._bdd.configure(reordering=reordering)

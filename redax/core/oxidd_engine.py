@@ -10,6 +10,9 @@ CUDD in three ways that this adapter hides:
   from the machine's physical memory); a full store raises `BDDMemoryError`, and so does a cap
   set later with `configure(max_memory=...)`, checked before every operation while such a cap
   is set (without one, the collection threshold is checked every 256 operations);
+- its apply cache has a fixed size too: the adapter makes oxidd's manager at the first
+  operation, after the declarations that usually come first, and sizes the cache from the bits
+  declared by then (`cache_entries_for`), unless `cache_entries` was given;
 - variables are numbers: bits are named, and a node's level is its variable's position.
 
 Nodes are `OxNode`s, thin wrappers with `&`, `|`, `~`, `==` and hashing (equal nodes are
@@ -42,9 +45,23 @@ memory per slot on a 2.2-million-node store), for the caps and `memory_in_use`."
 BYTES_PER_CACHE_ENTRY = 20
 """What one apply-cache entry costs (the cache is allocated when the manager is made)."""
 
-CACHE_ENTRIES = 1 << 18
-"""Apply-cache entries (larger caches measured no faster on the Dubins games; 2^18 is made in
-about 4 ms, 2^20 in 15 ms, which a test suite of many small managers feels)."""
+MIN_CACHE_ENTRIES = 1 << 18
+MAX_CACHE_ENTRIES = 1 << 24
+"""The apply cache's range of sizes. A cache is made in 1 ms at 2^18 entries, 7 ms at 2^20 and
+0.6 s at 2^24 (335 MB), and a large one that a small game spreads over costs more than it saves
+(SCOTS's vehicle, 2^18 state cells: 0.59-0.77 s of synthesis at 2^18 entries, 0.80-0.83 s at
+2^22). Larger games gain: the lander's `tiny` preset (2^32 cells) 4.3-5.2 s at 2^18 entries,
+2.0-2.7 s at 2^22 or 2^24; the cascade's outer game (2^27 cells) 320 s at 2^18, 255 s at 2^24."""
+
+
+def cache_entries_for(bits: int) -> int:
+    """Apply-cache entries for a manager of `bits` declared bits: `2^(bits/2 - 3)`, between
+    MIN_CACHE_ENTRIES and MAX_CACHE_ENTRIES. A game declares each of its `S` state bits twice
+    (now and next) and its `C` control bits once: `2^(S + C/2 - 3)`."""
+    return 1 << min(MAX_CACHE_ENTRIES.bit_length() - 1,
+                    max(MIN_CACHE_ENTRIES.bit_length() - 1, bits // 2 - 3))
+
+
 _GC_MIN = 1 << 22
 """No collection below this many inner nodes (about 150 MB). A collection also empties oxidd's
 apply cache, so each one costs the recomputation of what the cache held besides its own sweep:
@@ -114,17 +131,25 @@ class OxNode:
 class OxiddBDD:
     """A named-variable BDD manager over `oxidd.bcdd.BCDDManager`, with `dd`'s method names."""
 
-    def __init__(self, *, threads: int = 1, max_memory: int | None = None) -> None:
+    def __init__(self, *, threads: int = 1, max_memory: int | None = None,
+                 cache_entries: int | None = None) -> None:
         if not isinstance(threads, int) or threads < 1:
             raise EngineError(f"oxidd needs a positive number of threads, got {threads!r}")
-        budget = _physical_memory() if max_memory is None else int(max_memory)
-        budget -= CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY
-        if budget < BYTES_PER_NODE * 1024:
+        if cache_entries is not None and (not isinstance(cache_entries, int)
+                                          or cache_entries < 1):
+            raise EngineError(f"oxidd's apply cache needs a positive number of entries, got "
+                              f"{cache_entries!r}")
+        self.threads = threads
+        self.budget = _physical_memory() if max_memory is None else int(max_memory)
+        self.cache_entries = cache_entries  # None: chosen when oxidd's manager is made
+        if self.budget - self._cache_bytes() < BYTES_PER_NODE * 1024:
             raise BDDMemoryError(
                 f"max_memory={max_memory} leaves no room for oxidd's node store past its "
-                f"{CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY}-byte apply cache")
-        self.capacity = min(_MAX_CAPACITY, budget // BYTES_PER_NODE)
-        self.m = BCDDManager(self.capacity, CACHE_ENTRIES, threads)
+                f"{self._cache_bytes()}-byte apply cache")
+        self._m: BCDDManager | None = None
+        self._pending: dict[str, None] = {}  # bits declared before the manager is made
+        self.capacity = self._capacity()
+        self.max_memory: int | None = None  # the cap set by configure(max_memory=...)
         self.cap = self.capacity  # the node cap in force (lowered by configure(max_memory=...))
         self.gc_at = min(_GC_MIN, self.cap)
         self.ops = 0
@@ -134,6 +159,44 @@ class OxiddBDD:
         self._vars: dict[str, BCDDFunction] = {}
         self._cubes: dict[frozenset[str], BCDDFunction] = {}
         self._subs: dict[tuple[tuple[str, str | bool], ...], BCDDSubstitution] = {}
+
+    @property
+    def m(self) -> BCDDManager:
+        """oxidd's manager, made at the first use (see the module docstring)."""
+        m = self._m
+        return self._make() if m is None else m
+
+    def _make(self) -> BCDDManager:
+        """Make oxidd's manager with a cache for the bits declared so far (at most an eighth of
+        the memory budget), then its variables."""
+        if self.cache_entries is None:
+            room = max(MIN_CACHE_ENTRIES, self.budget // 8 // BYTES_PER_CACHE_ENTRY)
+            self.cache_entries = min(cache_entries_for(len(self._pending)),
+                                     1 << (room.bit_length() - 1))
+        self.capacity = self._capacity()
+        m = self._m = BCDDManager(self.capacity, self.cache_entries, self.threads)
+        pending, self._pending = list(self._pending), {}
+        self.index.update(zip(pending, m.add_named_vars(pending), strict=True))
+        self._apply_cap()
+        return m
+
+    def _cache_bytes(self) -> int:
+        return (self.cache_entries or MIN_CACHE_ENTRIES) * BYTES_PER_CACHE_ENTRY
+
+    def _capacity(self) -> int:
+        return min(_MAX_CAPACITY, (self.budget - self._cache_bytes()) // BYTES_PER_NODE)
+
+    def _apply_cap(self) -> None:
+        """The node cap of `max_memory` (or the store's capacity) and the checks it needs."""
+        if self.max_memory is None:
+            self.cap = self.capacity
+        else:
+            nodes = (self.max_memory - self._cache_bytes()) // BYTES_PER_NODE
+            self.cap = max(1, min(self.capacity, nodes))
+        self.gc_at = min(self.gc_at, self.cap)
+        # a cap checked every 256 operations is passed at a point that moves with the
+        # number of calls made before (a run that makes fewer calls hits it later, or not)
+        self.check_every = 1 if self.cap < self.capacity else _CHECK_EVERY
 
     # The manager keeps raw functions only: an `OxNode` it held would point back at it, and the
     # cycle would keep the whole node store alive until Python's cyclic collector ran.
@@ -187,16 +250,12 @@ class OxiddBDD:
             raise EngineError("oxidd has no dynamic variable reordering; give the order instead "
                               "(Manager.reorder with an order)")
         if max_memory is not None:
-            nodes = (int(max_memory) - CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY) // BYTES_PER_NODE
-            self.cap = max(1, min(self.capacity, nodes))
-            self.gc_at = min(self.gc_at, self.cap)
-            # a cap checked every 256 operations is passed at a point that moves with the
-            # number of calls made before (a run that makes fewer calls hits it later, or not)
-            self.check_every = 1 if self.cap < self.capacity else _CHECK_EVERY
+            self.max_memory = int(max_memory)
+            self._apply_cap()
 
     def memory(self) -> int:
         """Estimated bytes in use: live inner nodes and the apply cache."""
-        return self.m.num_inner_nodes() * BYTES_PER_NODE + CACHE_ENTRIES * BYTES_PER_CACHE_ENTRY
+        return self.m.num_inner_nodes() * BYTES_PER_NODE + self._cache_bytes()
 
     def __len__(self) -> int:
         """Live inner nodes (after a collection)."""
@@ -205,13 +264,18 @@ class OxiddBDD:
 
     # -------------------------------------------------------------- variables
     def declare(self, *names: str) -> None:
-        new = [n for n in names if n not in self.index]
-        if new:
-            for n, v in zip(new, self.m.add_named_vars(new), strict=True):
-                self.names.append(n)
-                self.index[n] = v
+        new = [n for n in dict.fromkeys(names) if n not in self.index and n not in self._pending]
+        if not new:
+            return
+        self.names += new  # in variable-number order, as oxidd numbers them
+        if self._m is None:
+            self._pending.update(dict.fromkeys(new))
+        else:
+            self.index.update(zip(new, self._m.add_named_vars(new), strict=True))
 
     def _var_id(self, bit: str) -> int:
+        if self._pending:
+            self._make()
         try:
             return self.index[bit]
         except KeyError:

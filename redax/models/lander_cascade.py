@@ -63,6 +63,7 @@ from redax.abstraction.samplers import Exhaustive
 from redax.core.bdd import Manager
 from redax.core.interface import Interface
 from redax.core.interval import Interval, cos, sin, square, stack
+from redax.core.oxidd_engine import MAX_CACHE_ENTRIES
 from redax.errors import SpaceError, SynthesisError
 from redax.models.lander import LANDER_U1, LANDING_TARGET
 from redax.models.lander_model import (
@@ -411,16 +412,23 @@ class LanderCascade:
     seconds: dict[str, float]
 
 
+def cascade_manager() -> Manager:
+    """A manager on the default engine for the cascade, with oxidd's largest apply cache: made
+    at the inner loop's first operation, it would be sized for the inner loop's 41 bits, where
+    the outer game (58 bits) runs 1.26x faster with it (255 s against 320 s CPU)."""
+    return Manager(cache_entries=MAX_CACHE_ENTRIES)
+
+
 def synthesize_lander_cascade(*, mgr: Manager | None = None, steps: int | None = None,
                               progress: bool = False, start: Box | None = None,
                               bits: Mapping[str, int] | None = None,
                               callback: Callable[[IterationRecord], None] | None = None
                               ) -> LanderCascade:
     """The inner attitude loop, the outer descent abstraction and its reach-avoid game, in one
-    manager (default: a new `Manager()`, on the default engine); `start` is the attitude box of the
+    manager (default: `cascade_manager()`); `start` is the attitude box of the
     resets (START_ATTITUDE), `bits` replaces some of DESCENT_BITS, `steps` caps the outer game,
     `callback` sees each outer iteration."""
-    mgr = Manager() if mgr is None else mgr
+    mgr = cascade_manager() if mgr is None else mgr
     seconds: dict[str, float] = {}
     clock = _Clock(seconds)
     with clock("inner"):

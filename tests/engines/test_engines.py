@@ -107,7 +107,7 @@ def test_a_saved_interface_loads_on_another_engine(src: str, dst: str, tmp_path)
 def test_oxidd_collects_its_garbage_and_its_full_store_is_a_bdd_memory_error() -> None:
     from redax.core import oxidd_engine as ox
 
-    cache = ox.CACHE_ENTRIES * ox.BYTES_PER_CACHE_ENTRY
+    cache = ox.MIN_CACHE_ENTRIES * ox.BYTES_PER_CACHE_ENTRY
     mgr = Manager("oxidd", max_memory=cache + 200_000 * ox.BYTES_PER_NODE)  # 200k nodes
     mgr.register("z", DynamicCover(0.0, 1.0))
     bits = mgr.bits("z", 40)
