@@ -460,34 +460,43 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
                                 checkpoint)
     k = len(cols)
-    ylo = np.concatenate([r[0] for r in results]) if results else np.zeros((0, k))
-    yhi = np.concatenate([r[1] for r in results]) if results else np.zeros((0, k))
-    if ncombo > 1:  # cover every hidden-control combination
-        ylo = ylo.reshape(n, ncombo, k).min(axis=1)
-        yhi = yhi.reshape(n, ncombo, k).max(axis=1)
     out_lo = np.empty((n, k), np.int64)
     out_hi = np.empty((n, k), np.int64)
     ok = np.ones(n, dtype=bool)
-    for w, (a, _) in enumerate(plan.outs):
-        out_lo[:, w], out_hi[:, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w], yhi[:, w])
-        ok &= okw
+    moves: dict[str, float] = {}
+    held_blocked = 0
+    start = 0
+    for c, (ylo, yhi) in enumerate(results):  # chunk by chunk: temporaries of a chunk's size
+        results[c] = ()
+        if ncombo > 1:  # cover every hidden-control combination
+            ylo = ylo.reshape(-1, ncombo, k).min(axis=1)
+            yhi = yhi.reshape(-1, ncombo, k).max(axis=1)
+        rows = slice(start, start + len(ylo))
+        start += len(ylo)
+        for w, (a, _) in enumerate(plan.outs):
+            out_lo[rows, w], out_hi[rows, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w],
+                                                                   yhi[:, w])
+            ok[rows] &= okw
+        for name, move in _moves(plan, axes, in_lo[rows], in_hi[rows], ylo, yhi,
+                                 ok[rows]).items():
+            moves[name] = max(move, moves.get(name, 0.0))
+        if hold:
+            held_blocked += int(np.isnan(ylo).any(axis=1).sum())
     meta: JSONObject = {"sampler": repr(sampler), "overapprox": overapprox.label,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),
             "blocked_samples": int(n - ok.sum()), "period": int(spec.period)}
-    _warn_slow_steps(plan, axes, in_lo, in_hi, ylo, yhi, ok, meta)
+    _warn_slow_steps(plan, moves, meta)
     if hold:
         meta["hold_within"] = {k: list(map(float, v)) for k, v in spec.hold_within.items()}
-        meta["held_frame_blocked"] = int(np.isnan(ylo).any(axis=1).sum())
+        meta["held_frame_blocked"] = held_blocked
     return Samples(spec, in_lo, in_hi, out_lo, out_hi, ok, meta)
 
 
-def _warn_slow_steps(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in_hi: np.ndarray,
-                     ylo: np.ndarray, yhi: np.ndarray, ok: np.ndarray, meta: dict) -> None:
-    """For each output whose state is also an input: the largest move, in cells, of a
-    successor box's centre from its sample's centre, kept in `meta["cells_per_step"]`. Below
-    one cell a `SlowStepWarning`: the successors of a cell meet its neighbours though no state
-    can leave it in one step, so the abstraction drifts faster than the system."""
+def _moves(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in_hi: np.ndarray,
+           ylo: np.ndarray, yhi: np.ndarray, ok: np.ndarray) -> dict[str, float]:
+    """For each output whose state is also an input: the largest move, in cells of the
+    output, of a successor box's centre from its sample's centre, over the samples `ok`."""
     moves = {}
     for w, (a, i) in enumerate(plan.outs):
         src = plan.in_states.get(i)
@@ -498,13 +507,23 @@ def _warn_slow_steps(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in
         width = float(first_hi[0] - first_lo[0])
         cell_lo, cell_hi = cell_box(src.space, src.bits, in_lo[ok, v], in_hi[ok, v])
         centre = 0.5 * (cell_lo + cell_hi)
-        move = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max() / width)
-        moves[a.name] = move
+        moves[a.name] = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max() / width)
+    return moves
+
+
+def _warn_slow_steps(plan: SamplingPlan, moves: dict[str, float], meta: dict) -> None:
+    """Keep the largest moves (`_moves`) in `meta["cells_per_step"]`; below one cell a
+    `SlowStepWarning`: the successors of a cell meet its neighbours though no state can leave
+    it in one step, so the abstraction drifts faster than the system."""
+    widths = {a.name: a.space.cell_bounds(np.zeros(1, dtype=np.int64), a.bits)
+              for a, _ in plan.outs}
+    for name, move in moves.items():
         if move < 1:
-            warnings.warn(f"{a.name}: in one step ({meta['period']} simulator steps) a successor "
-                          f"moves at most {move:.2g} of a cell {width:.3g} wide, yet the "
-                          "abstraction lets it drift a whole cell a step; hold inputs for more "
-                          "steps or take coarser cells of this state", SlowStepWarning,
+            lo, hi = widths[name]
+            warnings.warn(f"{name}: in one step ({meta['period']} simulator steps) a successor "
+                          f"moves at most {move:.2g} of a cell {float(hi[0] - lo[0]):.3g} wide, "
+                          "yet the abstraction lets it drift a whole cell a step; hold inputs "
+                          "for more steps or take coarser cells of this state", SlowStepWarning,
                           stacklevel=3)
     if moves:
         meta["cells_per_step"] = moves

@@ -83,14 +83,31 @@ def _singletons(m: int) -> np.ndarray:
     return np.stack([i, i], axis=1)
 
 
+def _cells(counts: Sequence[int]) -> np.ndarray:
+    """Every cell of a grid of `counts` cells per axis, (prod(counts), k), the last axis
+    varying fastest (the `_product` of singletons, one array)."""
+    k = len(counts)
+    if not k:
+        return np.zeros((1, 0), np.int64)
+    out = np.empty((*counts, k), dtype=np.int64)
+    for v, m in enumerate(counts):
+        along = [1] * k
+        along[v] = m
+        out[..., v] = np.arange(m, dtype=np.int64).reshape(along)
+    return out.reshape(-1, k)
+
+
 class Exhaustive:
     """Every cell of the input grid, each control point: the disjoint traversal."""
 
     label = "exhaustive"
 
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
+        """Each sample is one cell: `lo` and `hi` are one read-only array (half the memory)."""
         _check_count(self, axes, [a.ncells for a in axes])
-        return _product([_singletons(a.ncells) for a in axes])
+        cells = _cells([a.ncells for a in axes])
+        cells.flags.writeable = False
+        return cells, cells
 
     def __repr__(self) -> str:
         return "Exhaustive()"
