@@ -28,7 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from redax.abstraction.samplers import Axis
-from redax.core.bdd import Manager, Node, balanced
+from redax.core.bdd import Manager, Node, NodeTable, balanced
 
 MAX_TABLE_BITS = 24
 _BIG = np.int64(1) << 40
@@ -580,14 +580,14 @@ def range_relation(mgr: Manager, ins: Sequence[Axis], axis: Axis, leaves: np.nda
     parent[root] = -1
     levels = sorted([(mgr.level_of(x), False, x) for x in ibits] +
                     [(mgr.level_of(x), True, x) for x in obits])
-    nodes: list[Node] = [mgr.false, mgr.true]
-    ite = mgr.raw.ite
+    rows: list[tuple[int, np.ndarray]] = []  # per level: its bit's position, the new ids
+    count = 2  # ids: 0 false, 1 true, then the nodes in the order made (children first)
     rowmap = np.zeros(n, dtype=np.int64)
     k = b
     pending = np.flatnonzero((parent < top) & (lv == top))
     below = _Boundary(pending, full.take(pending), rowmap)
     below.can = np.ones(below.size, dtype=np.int64)  # past every bit: each state is true
-    for level, is_output, bit in reversed(levels):
+    for position, (level, is_output, _) in reversed(list(enumerate(levels))):
         if is_output:
             k -= 1
         pending = np.flatnonzero((parent < level) & (lv >= level))
@@ -608,15 +608,32 @@ def range_relation(mgr: Manager, ins: Sequence[Axis], axis: Axis, leaves: np.nda
         can = c0.copy()
         split = c0 != c1
         if split.any():
-            base = len(nodes)
+            base = count
             uniq, inverse = _distinct_ids(c0[split], c1[split], base)
-            var = mgr.var(bit)
-            lows, highs = (uniq // base).tolist(), (uniq % base).tolist()
-            nodes.extend([ite(var, nodes[h], nodes[lo]) for lo, h in zip(lows, highs, strict=True)])
+            rows.append((position, uniq))  # the pair (low, high) of ids, as low * base + high
+            count += len(uniq)
             can[split] = base + inverse
         here.can = can
         below = here
-    return nodes[int(below.can[0])] if len(below.can) else mgr.false
+    root = int(below.can[0]) if len(below.can) else 0
+    return _of_rows(mgr, [x for _, _, x in levels], rows, root)
+
+
+def _of_rows(mgr: Manager, bits: list[str], rows: list[tuple[int, np.ndarray]], root: int
+             ) -> Node:
+    """The node of id `root` among `range_relation`'s `rows`, as one `NodeTable` (the engine
+    imports it whole; ids 0 and 1 are false and true, id k >= 2 is the table's row k - 1)."""
+    base = 2 + np.cumsum([0] + [len(u) for _, u in rows])[:-1]
+    var = np.concatenate([np.full(len(u), p, np.int64) for p, u in rows] or [np.zeros(0, int)])
+    low = np.concatenate([u // b for (_, u), b in zip(rows, base, strict=True)] or [var])
+    high = np.concatenate([u % b for (_, u), b in zip(rows, base, strict=True)] or [var])
+
+    def refs(ids: np.ndarray) -> np.ndarray:  # true is reference 0, false 1, row j is 2 j
+        return np.where(ids < 2, 1 - ids, 2 * (ids - 1))
+
+    table = NodeTable(bits, var.tolist(), refs(low).tolist(), refs(high).tolist(),
+                      {"r": int(refs(np.array([root]))[0])})
+    return mgr.from_node_table(table)["r"]
 
 
 def merge_table(mgr: Manager, ins: Sequence[Axis], outs: Sequence[Axis], in_lo: np.ndarray,

@@ -79,3 +79,30 @@ def write_dddmp(fh: BinaryIO, var: npt.ArrayLike, low: npt.ArrayLike, high: npt.
         e = min(n, s + BLOCK_ROWS)
         fh.write(ascii_columns([ids[s:e], v[s:e], then[s:e], other[s:e]], widths))
     fh.write(b".end\n")
+
+
+def regular_then(low: npt.ArrayLike, high: npt.ArrayLike, roots: npt.ArrayLike
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The same functions with every then-edge regular, as DDDMP and complement-edge engines
+    keep them: row k is stored complemented, `ite(x, ~high, ~low)`, when its then-edge is
+    complemented after the rows below are fixed, `flip[k] = (high_k & 1) ^ flip[high_k >> 1]`
+    (the parity of the complements along the then-path to the constant). Pointer jumping finds
+    every parity in log(depth) numpy passes. Returns `(low, high, roots)` as references to the
+    stored rows (row 0, the constant, is never flipped)."""
+    lo, hi = np.asarray(low, np.int64), np.asarray(high, np.int64)
+    r = np.asarray(roots, np.int64)
+    if not (hi & 1).any():  # as oxidd and CUDD write them
+        return lo, hi, r
+    n = len(hi) + 1
+    flip = np.zeros(n, np.int64)  # parity of the then-path from row k (k = 0: the constant)
+    nxt = np.zeros(n, np.int64)
+    flip[1:], nxt[1:] = hi & 1, hi >> 1
+    while nxt.any():  # flip[k] ^= flip[nxt[k]] while nxt[k] jumps twice as far
+        flip ^= flip[nxt]
+        nxt = nxt[nxt]
+
+    def fixed(refs: np.ndarray) -> np.ndarray:
+        return refs ^ flip[refs >> 1]
+
+    own = flip[1:]
+    return fixed(lo) ^ own, fixed(hi) ^ own, fixed(r)

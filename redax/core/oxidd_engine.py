@@ -33,7 +33,7 @@ import numpy as np
 import oxidd
 from oxidd.bcdd import BCDDFunction, BCDDManager, BCDDSubstitution
 
-from redax.core.dddmp_text import write_dddmp
+from redax.core.dddmp_text import regular_then, write_dddmp
 from redax.errors import BDDMemoryError, EngineError
 
 _T = TypeVar("_T")
@@ -492,25 +492,26 @@ class OxiddBDD:
                   high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
         """The named roots of `node_rows`' rows (the bits must be declared). oxidd imports
         them from a DDDMP file (`redax.core.dddmp_text`, 4x faster than a Python `ite` per
-        row) when DDDMP can say them: the bits in level order in this manager and every
-        then-edge regular, as oxidd and CUDD write them; otherwise one `ite` per row."""
-        named = {n: r for n, r in roots.items() if r > 1}
+        row) when the bits are in level order in this manager, with every then-edge made
+        regular first (`regular_then`), as DDDMP says them; otherwise one `ite` per row."""
         levels = [self.level_of_var(b) for b in bits]
-        then = np.asarray(high, dtype=np.int64)  # converted once, for the check and the text
-        if not named or levels != sorted(levels) or np.any(then & 1):
+        if levels != sorted(levels) or not any(r > 1 for r in roots.values()):
             return self._from_rows_by_ite(bits, var, low, high, roots)
+        names = list(roots)
+        other, then, refs = regular_then(low, high, [roots[n] for n in names])
+        named = {n: int(r) for n, r in zip(names, refs.tolist(), strict=True) if r > 1}
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "rows.dddmp")
             with open(path, "wb") as fh:
-                write_dddmp(fh, np.asarray(var, dtype=np.int64), np.asarray(low, dtype=np.int64),
-                            then, list(named.values()), len(bits))
+                write_dddmp(fh, np.asarray(var, dtype=np.int64), other, then,
+                            list(named.values()), len(bits))
             support = [self._var_id(b) for b in bits]
             imported = self.run(lambda: self.m.import_dddmp(oxidd.util.DDDMPFile(path),
                                                             support))
         found = dict(zip(named, imported, strict=True))
         t, f = self.m.true(), self.m.false()
-        return {n: OxNode(found[n] if n in found else (f if r else t), self)
-                for n, r in roots.items()}
+        return {n: OxNode(found[n] if n in found else (f if r & 1 else t), self)
+                for n, r in zip(names, refs.tolist(), strict=True)}
 
     def _from_rows_by_ite(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
                           high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:

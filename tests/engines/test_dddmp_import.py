@@ -1,7 +1,8 @@
 """oxidd reads node tables through its own DDDMP import (`redax.core.dddmp_text`): the text is
 what Python's formatting writes, and the functions are those of one `ite` per row, in the same
-manager and in a fresh one, and where DDDMP cannot say them (a manager whose levels differ
-from the table's bit order) the rows go through `ite` instead."""
+manager and in a fresh one, also for tables with complemented then-edges (made regular first),
+and where DDDMP cannot say them (a manager whose levels differ from the table's bit order) the
+rows go through `ite` instead."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from redax.core.bdd import Manager
-from redax.core.dddmp_text import ascii_columns, write_dddmp
+from redax.core.bdd import Manager, NodeTable
+from redax.core.dddmp_text import ascii_columns, regular_then, write_dddmp
 from redax.core.spaces import DynamicCover
 from redax.errors import EngineError
 
@@ -67,3 +68,51 @@ def test_a_node_number_past_32_bits_is_refused_by_name(tmp_path) -> None:
     with open(tmp_path / "big.dddmp", "wb") as fh, \
             pytest.raises(EngineError, match="exceeds the 32-bit node numbers"):
         write_dddmp(fh, [0], [0], [2 ** 33], [2], 1)
+
+
+@st.composite
+def _tables(draw):
+    """A node table over 4 bits, children first, any reference complemented, and roots."""
+    var, low, high = [], [], []
+    for k in range(draw(st.integers(1, 12))):
+        v = draw(st.integers(0, 3))
+        below = [0] + [j + 1 for j in range(k) if var[j] > v]
+        var.append(v)
+        low.append(2 * draw(st.sampled_from(below)) + draw(st.integers(0, 1)))
+        high.append(2 * draw(st.sampled_from(below)) + draw(st.integers(0, 1)))
+    roots = draw(st.lists(st.integers(0, 2 * len(var) + 1), min_size=1, max_size=4))
+    return var, low, high, roots
+
+
+def _value(var, low, high, ref: int, x: list[bool]) -> bool:
+    """The table's function `ref` at the assignment `x` (row 0 is true)."""
+    negated = False
+    while ref >> 1:
+        negated ^= bool(ref & 1)
+        k = (ref >> 1) - 1
+        ref = high[k] if x[var[k]] else low[k]
+    return negated == bool(ref & 1)  # row 0 is true: an odd number of complements is false
+
+
+@settings(max_examples=80, deadline=None)
+@given(_tables())
+def test_regular_then_edges_keep_every_function(table) -> None:
+    var, low, high, roots = table
+    lo2, hi2, roots2 = regular_then(low, high, roots)
+    assert not (hi2 & 1).any()
+    for n in range(16):
+        x = [bool(n >> b & 1) for b in range(4)]
+        for a, b in zip(roots, roots2.tolist(), strict=True):
+            assert _value(var, low, high, a, x) == _value(var, lo2.tolist(), hi2.tolist(), b, x)
+
+
+@settings(max_examples=40, deadline=None)
+@given(_tables())
+def test_complemented_then_edges_import_as_by_ite(table) -> None:
+    var, low, high, roots = table
+    mgr = _declared(("a", "b"))
+    bits = [*mgr.bits("a")[:2], *mgr.bits("b")[:2]]
+    bits.sort(key=mgr.level_of)
+    named = {f"r{k}": r for k, r in enumerate(roots)}
+    assert mgr.from_node_table(NodeTable(bits, var, low, high, named)) == \
+        mgr._bdd._from_rows_by_ite(bits, var, low, high, named)
