@@ -54,6 +54,7 @@ from redax.core.spaces import DiscreteSet, DynamicCover, EmbeddedGrid, FixedCove
 from redax.core.types import JSONObject
 from redax.errors import (
     NotRefinableError,
+    RedaxError,
     SignatureMismatchError,
     SlowStepWarning,
     SpaceError,
@@ -469,8 +470,8 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     for c, (ylo, yhi) in enumerate(results):  # chunk by chunk: temporaries of a chunk's size
         results[c] = ()
         if ncombo > 1:  # cover every hidden-control combination
-            ylo = ylo.reshape(-1, ncombo, k).min(axis=1)
-            yhi = yhi.reshape(-1, ncombo, k).max(axis=1)
+            ylo = ylo.reshape(len(ylo) // ncombo, ncombo, k).min(axis=1)
+            yhi = yhi.reshape(len(yhi) // ncombo, ncombo, k).max(axis=1)
         rows = slice(start, start + len(ylo))
         start += len(ylo)
         for w, (a, _) in enumerate(plan.outs):
@@ -482,6 +483,8 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
             moves[name] = max(move, moves.get(name, 0.0))
         if hold:
             held_blocked += int(np.isnan(ylo).any(axis=1).sum())
+    if start != n:
+        raise RedaxError(f"the sampling tasks returned {start} successor boxes for {n} samples")
     meta: JSONObject = {"sampler": repr(sampler), "overapprox": overapprox.label,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),

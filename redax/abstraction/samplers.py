@@ -65,7 +65,8 @@ def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 MAX_SAMPLES = 1 << 31
-"""The most samples a sampler lists (two int64 arrays of that many rows per input)."""
+"""The most samples a sampler lists (an int64 array of that many rows per input for its cells'
+low ends, and one for their high ends unless they are the same cells)."""
 
 
 def _check_count(sampler: object, axes: Sequence[Axis], per_axis: Sequence[int]) -> None:

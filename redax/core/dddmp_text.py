@@ -97,9 +97,13 @@ def regular_then(low: npt.ArrayLike, high: npt.ArrayLike, roots: npt.ArrayLike
     flip = np.zeros(n, np.int64)  # parity of the then-path from row k (k = 0: the constant)
     nxt = np.zeros(n, np.int64)
     flip[1:], nxt[1:] = hi & 1, hi >> 1
-    while nxt.any():  # flip[k] ^= flip[nxt[k]] while nxt[k] jumps twice as far
+    for _ in range(n.bit_length() + 1):  # flip[k] ^= flip[nxt[k]], nxt[k] jumps twice as far
+        if not nxt.any():
+            break
         flip ^= flip[nxt]
         nxt = nxt[nxt]
+    else:
+        raise EngineError("the node table's then-edges form a cycle: it is not children first")
 
     def fixed(refs: np.ndarray) -> np.ndarray:
         return refs ^ flip[refs >> 1]

@@ -1,7 +1,7 @@
 """The `oxidd` engine behind `redax.core.bdd.Manager`: the subset of `dd`'s BDD interface it uses.
 
 `oxidd.bcdd.BCDDManager` is a multi-threaded BDD manager with complement edges. It differs from
-CUDD in three ways that this adapter hides:
+CUDD in four ways that this adapter hides:
 
 - it never collects garbage by itself: the adapter collects when the inner node count passes a
   threshold (twice the nodes alive after the last collection) and before it gives up on a full
@@ -46,20 +46,21 @@ BYTES_PER_CACHE_ENTRY = 20
 """What one apply-cache entry costs (the cache is allocated when the manager is made)."""
 
 MIN_CACHE_ENTRIES = 1 << 18
+"""The smallest apply cache (5 MB), for small games and small memory budgets."""
 MAX_CACHE_ENTRIES = 1 << 24
-"""The apply cache's range of sizes. A cache is made in 1 ms at 2^18 entries, 7 ms at 2^20 and
-0.6 s at 2^24 (335 MB), and a large one that a small game spreads over costs more than it saves
+"""The largest apply cache (335 MB). A cache is made in 1 ms at 2^18 entries, 7 ms at 2^20 and
+0.6 s at 2^24, and a large one that a small game spreads over costs more than it saves
 (SCOTS's vehicle, 2^18 state cells: 0.59-0.77 s of synthesis at 2^18 entries, 0.80-0.83 s at
 2^22). Larger games gain: the lander's `tiny` preset (2^32 cells) 4.3-5.2 s at 2^18 entries,
 2.0-2.7 s at 2^22 or 2^24; the cascade's outer game (2^27 cells) 320 s at 2^18, 255 s at 2^24."""
 
 
 def cache_entries_for(bits: int) -> int:
-    """Apply-cache entries for a manager of `bits` declared bits: `2^(bits/2 - 3)`, between
-    MIN_CACHE_ENTRIES and MAX_CACHE_ENTRIES. A game declares each of its `S` state bits twice
-    (now and next) and its `C` control bits once: `2^(S + C/2 - 3)`."""
+    """Apply-cache entries for a manager of `bits` declared bits: `2^(ceil(bits/2) - 3)`,
+    between MIN_CACHE_ENTRIES and MAX_CACHE_ENTRIES. A game declares each of its `S` state bits
+    twice (now and next) and its `C` control bits once: `2^(S + ceil(C/2) - 3)`."""
     return 1 << min(MAX_CACHE_ENTRIES.bit_length() - 1,
-                    max(MIN_CACHE_ENTRIES.bit_length() - 1, bits // 2 - 3))
+                    max(MIN_CACHE_ENTRIES.bit_length() - 1, (bits + 1) // 2 - 3))
 
 
 _GC_MIN = 1 << 22
@@ -141,7 +142,8 @@ class OxiddBDD:
                               f"{cache_entries!r}")
         self.threads = threads
         self.budget = _physical_memory() if max_memory is None else int(max_memory)
-        self.cache_entries = cache_entries  # None: chosen when oxidd's manager is made
+        self.asked = cache_entries  # None: sized for the bits declared when the manager is made
+        self.cache_entries: int | None = None  # the size made
         if self.budget - self._cache_bytes() < BYTES_PER_NODE * 1024:
             raise BDDMemoryError(
                 f"max_memory={max_memory} leaves no room for oxidd's node store past its "
@@ -167,12 +169,13 @@ class OxiddBDD:
         return self._make() if m is None else m
 
     def _make(self) -> BCDDManager:
-        """Make oxidd's manager with a cache for the bits declared so far (at most an eighth of
-        the memory budget), then its variables."""
-        if self.cache_entries is None:
-            room = max(MIN_CACHE_ENTRIES, self.budget // 8 // BYTES_PER_CACHE_ENTRY)
-            self.cache_entries = min(cache_entries_for(len(self._pending)),
-                                     1 << (room.bit_length() - 1))
+        """Make oxidd's manager, its cache the one asked for or the one for the bits declared
+        so far, at most an eighth of the memory budget or cap (and at least 2^18 entries),
+        then its variables."""
+        budget = self.budget if self.max_memory is None else min(self.budget, self.max_memory)
+        room = max(MIN_CACHE_ENTRIES, budget // 8 // BYTES_PER_CACHE_ENTRY)
+        wanted = self.asked or cache_entries_for(len(self._pending))
+        self.cache_entries = min(wanted, 1 << (room.bit_length() - 1))
         self.capacity = self._capacity()
         m = self._m = BCDDManager(self.capacity, self.cache_entries, self.threads)
         pending, self._pending = list(self._pending), {}

@@ -240,6 +240,14 @@ def test_controls_must_be_inputs_or_hidden():
         sample(bad, DubinsModel(), Exhaustive(), SoundBox(dubins_box))
 
 
+def test_a_spec_without_outputs_covers_every_hidden_control():
+    spec = InterfaceSpec(inputs={"x": (DynamicCover(0.0, 1.0), 3)}, outputs={},
+                         hidden_controls={"u": (0.0, 1.0)})
+    s = sample(spec, None, Exhaustive(), SoundBox(lambda box, u: box))
+    assert len(s) == 8 and s.out_lo.shape == (8, 0) and s.ok.all()
+    assert s.meta["simulated_boxes"] == 16
+
+
 def test_lander_interface_from_the_physics_engine():
     omega = DynamicCover(-0.6, 0.6)
     spec = InterfaceSpec(

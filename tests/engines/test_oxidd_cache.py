@@ -23,7 +23,7 @@ def test_the_cache_grows_with_the_bits_between_its_bounds() -> None:
     assert sizes == sorted(sizes)
     assert sizes[0] == ox.MIN_CACHE_ENTRIES and sizes[-1] == ox.MAX_CACHE_ENTRIES
     assert ox.cache_entries_for(2 * 18 + 6) == ox.MIN_CACHE_ENTRIES  # SCOTS's vehicle
-    assert ox.cache_entries_for(2 * 21 + 4) == 1 << 20  # 7-bit Dubins
+    assert ox.cache_entries_for(2 * 21 + 3) == 1 << 20  # 7-bit Dubins
     assert all(s & (s - 1) == 0 for s in sizes)  # powers of two
 
 
@@ -55,3 +55,14 @@ def test_a_small_memory_budget_keeps_the_cache_to_an_eighth_of_it() -> None:
     _ = mgr.true
     assert mgr._bdd.cache_entries * ox.BYTES_PER_CACHE_ENTRY <= budget // 8
     assert mgr._bdd.capacity * ox.BYTES_PER_NODE <= budget
+
+
+def test_a_cap_set_before_the_first_operation_bounds_the_cache_too() -> None:
+    cap = 300 << 20
+    mgr = _declared(Manager("oxidd", cache_entries=ox.MAX_CACHE_ENTRIES), ("a", "b"), 30)
+    mgr.set_max_memory(cap)  # as `--max-memory` does, after the manager is made
+    f = mgr.var("a_1") & mgr.var("b_2")
+    engine = mgr._bdd
+    assert engine.cache_entries * ox.BYTES_PER_CACHE_ENTRY <= cap // 8
+    assert engine.cap * ox.BYTES_PER_NODE >= cap // 2
+    assert mgr.count(f, 60) == 2 ** 58
