@@ -195,7 +195,12 @@ class OxiddBDD:
             self.cap = self.capacity
         else:
             nodes = (self.max_memory - self._cache_bytes()) // BYTES_PER_NODE
-            self.cap = max(1, min(self.capacity, nodes))
+            if nodes < 1024:
+                raise BDDMemoryError(
+                    f"max_memory={self.max_memory} leaves no room for oxidd's nodes past its "
+                    f"{self._cache_bytes()}-byte apply cache (set the cap before the first BDD "
+                    "operation, or give Manager(max_memory=...), and the cache fits in it)")
+            self.cap = min(self.capacity, nodes)
         self.gc_at = min(self.gc_at, self.cap)
         # a cap checked every 256 operations is passed at a point that moves with the
         # number of calls made before (a run that makes fewer calls hits it later, or not)

@@ -6,7 +6,7 @@ import pytest
 
 from redax import Manager
 from redax.core.spaces import DynamicCover
-from redax.errors import EngineError
+from redax.errors import BDDMemoryError, EngineError
 
 ox = pytest.importorskip("redax.core.oxidd_engine", reason="the oxidd extra is not installed")
 
@@ -66,3 +66,10 @@ def test_a_cap_set_before_the_first_operation_bounds_the_cache_too() -> None:
     assert engine.cache_entries * ox.BYTES_PER_CACHE_ENTRY <= cap // 8
     assert engine.cap * ox.BYTES_PER_NODE >= cap // 2
     assert mgr.count(f, 60) == 2 ** 58
+
+
+def test_a_cap_below_a_made_cache_is_refused_by_name() -> None:
+    mgr = _declared(Manager("oxidd", cache_entries=1 << 22), ("a",), 20)
+    _ = mgr.true  # the manager is made: its 84 MB cache stays
+    with pytest.raises(BDDMemoryError, match="leaves no room for oxidd's nodes past its"):
+        mgr.set_max_memory(50 << 20)
