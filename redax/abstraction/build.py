@@ -506,25 +506,29 @@ def _moves(plan: SamplingPlan, axes: list[Axis], in_lo: np.ndarray, in_hi: np.nd
         if src is None or a.space.periodic or not ok.any():
             continue
         v = axes.index(src)
-        first_lo, first_hi = a.space.cell_bounds(np.zeros(1, dtype=np.int64), a.bits)
-        width = float(first_hi[0] - first_lo[0])
         cell_lo, cell_hi = cell_box(src.space, src.bits, in_lo[ok, v], in_hi[ok, v])
         centre = 0.5 * (cell_lo + cell_hi)
-        moves[a.name] = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max() / width)
+        moves[a.name] = float(np.abs(0.5 * (ylo[ok, w] + yhi[ok, w]) - centre).max()
+                              / _first_width(a))
     return moves
+
+
+def _first_width(a: Axis) -> float:
+    """The width of the first cell of output axis `a`."""
+    lo, hi = a.space.cell_bounds(np.zeros(1, dtype=np.int64), a.bits)
+    return float(hi[0] - lo[0])
 
 
 def _warn_slow_steps(plan: SamplingPlan, moves: dict[str, float], meta: dict) -> None:
     """Keep the largest moves (`_moves`) in `meta["cells_per_step"]`; below one cell a
     `SlowStepWarning`: the successors of a cell meet its neighbours though no state can leave
     it in one step, so the abstraction drifts faster than the system."""
-    widths = {a.name: a.space.cell_bounds(np.zeros(1, dtype=np.int64), a.bits)
-              for a, _ in plan.outs}
+    axes = {a.name: a for a, _ in plan.outs}
     for name, move in moves.items():
         if move < 1:
-            lo, hi = widths[name]
+            width = _first_width(axes[name])
             warnings.warn(f"{name}: in one step ({meta['period']} simulator steps) a successor "
-                          f"moves at most {move:.2g} of a cell {float(hi[0] - lo[0]):.3g} wide, "
+                          f"moves at most {move:.2g} of a cell {width:.3g} wide, "
                           "yet the abstraction lets it drift a whole cell a step; hold inputs "
                           "for more steps or take coarser cells of this state", SlowStepWarning,
                           stacklevel=3)

@@ -580,7 +580,7 @@ def range_relation(mgr: Manager, ins: Sequence[Axis], axis: Axis, leaves: np.nda
     parent[root] = -1
     levels = sorted([(mgr.level_of(x), False, x) for x in ibits] +
                     [(mgr.level_of(x), True, x) for x in obits])
-    rows: list[tuple[int, np.ndarray]] = []  # per level: its bit's position, the new ids
+    rows: list[tuple[int, int, np.ndarray]] = []  # per level: bit position, base, new pairs
     count = 2  # ids: 0 false, 1 true, then the nodes in the order made (children first)
     rowmap = np.zeros(n, dtype=np.int64)
     k = b
@@ -610,7 +610,7 @@ def range_relation(mgr: Manager, ins: Sequence[Axis], axis: Axis, leaves: np.nda
         if split.any():
             base = count
             uniq, inverse = _distinct_ids(c0[split], c1[split], base)
-            rows.append((position, uniq))  # the pair (low, high) of ids, as low * base + high
+            rows.append((position, base, uniq))  # each new node's (low, high) ids, low*base+high
             count += len(uniq)
             can[split] = base + inverse
         here.can = can
@@ -619,14 +619,15 @@ def range_relation(mgr: Manager, ins: Sequence[Axis], axis: Axis, leaves: np.nda
     return _of_rows(mgr, [x for _, _, x in levels], rows, root)
 
 
-def _of_rows(mgr: Manager, bits: list[str], rows: list[tuple[int, np.ndarray]], root: int
+def _of_rows(mgr: Manager, bits: list[str], rows: list[tuple[int, int, np.ndarray]], root: int
              ) -> Node:
     """The node of id `root` among `range_relation`'s `rows`, as one `NodeTable` (the engine
     imports it whole; ids 0 and 1 are false and true, id k >= 2 is the table's row k - 1)."""
-    base = 2 + np.cumsum([0] + [len(u) for _, u in rows])[:-1]
-    var = np.concatenate([np.full(len(u), p, np.int64) for p, u in rows] or [np.zeros(0, int)])
-    low = np.concatenate([u // b for (_, u), b in zip(rows, base, strict=True)] or [var])
-    high = np.concatenate([u % b for (_, u), b in zip(rows, base, strict=True)] or [var])
+    if not rows:
+        return mgr.true if root == 1 else mgr.false
+    var = np.concatenate([np.full(len(u), p, np.int64) for p, _, u in rows])
+    low = np.concatenate([u // b for _, b, u in rows])
+    high = np.concatenate([u % b for _, b, u in rows])
 
     def refs(ids: np.ndarray) -> np.ndarray:  # true is reference 0, false 1, row j is 2 j
         return np.where(ids < 2, 1 - ids, 2 * (ids - 1))

@@ -48,20 +48,24 @@ class Axis:
         return bool(getattr(self.space, "periodic", False))
 
 
-def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Cartesian product of per-axis lists of ranges, each an (k_v, 2) array."""
-    if not per_axis:
-        return np.zeros((1, 0), np.int64), np.zeros((1, 0), np.int64)
-    shape = [len(r) for r in per_axis]
-    k = len(per_axis)
-    lo = np.empty((*shape, k), dtype=np.int64)  # the last axis varies fastest (C order)
-    hi = np.empty((*shape, k), dtype=np.int64)
-    for v, r in enumerate(per_axis):  # broadcast each axis's ranges along its own dimension
+def _grid(columns: Sequence[np.ndarray]) -> np.ndarray:
+    """Cartesian product of per-axis 1-D arrays, (prod(len), k), the last axis varying fastest
+    (C order)."""
+    k = len(columns)
+    if not k:
+        return np.zeros((1, 0), np.int64)
+    shape = [len(c) for c in columns]
+    out = np.empty((*shape, k), dtype=np.int64)
+    for v, c in enumerate(columns):  # broadcast each axis's values along its own dimension
         along = [1] * k
         along[v] = shape[v]
-        lo[..., v] = np.asarray(r[:, 0]).reshape(along)
-        hi[..., v] = np.asarray(r[:, 1]).reshape(along)
-    return lo.reshape(-1, k), hi.reshape(-1, k)
+        out[..., v] = np.asarray(c).reshape(along)
+    return out.reshape(-1, k)
+
+
+def _product(per_axis: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Cartesian product of per-axis lists of ranges, each an (k_v, 2) array."""
+    return _grid([r[:, 0] for r in per_axis]), _grid([r[:, 1] for r in per_axis])
 
 
 MAX_SAMPLES = 1 << 31
@@ -84,20 +88,6 @@ def _singletons(m: int) -> np.ndarray:
     return np.stack([i, i], axis=1)
 
 
-def _cells(counts: Sequence[int]) -> np.ndarray:
-    """Every cell of a grid of `counts` cells per axis, (prod(counts), k), the last axis
-    varying fastest (the `_product` of singletons, one array)."""
-    k = len(counts)
-    if not k:
-        return np.zeros((1, 0), np.int64)
-    out = np.empty((*counts, k), dtype=np.int64)
-    for v, m in enumerate(counts):
-        along = [1] * k
-        along[v] = m
-        out[..., v] = np.arange(m, dtype=np.int64).reshape(along)
-    return out.reshape(-1, k)
-
-
 class Exhaustive:
     """Every cell of the input grid, each control point: the disjoint traversal."""
 
@@ -106,7 +96,7 @@ class Exhaustive:
     def ranges(self, axes: Sequence[Axis]) -> tuple[np.ndarray, np.ndarray]:
         """Each sample is one cell: `lo` and `hi` are one read-only array (half the memory)."""
         _check_count(self, axes, [a.ncells for a in axes])
-        cells = _cells([a.ncells for a in axes])
+        cells = _grid([np.arange(a.ncells, dtype=np.int64) for a in axes])
         cells.flags.writeable = False
         return cells, cells
 

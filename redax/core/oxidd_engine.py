@@ -59,8 +59,7 @@ def cache_entries_for(bits: int) -> int:
     """Apply-cache entries for a manager of `bits` declared bits: `2^(ceil(bits/2) - 3)`,
     between MIN_CACHE_ENTRIES and MAX_CACHE_ENTRIES. A game declares each of its `S` state bits
     twice (now and next) and its `C` control bits once: `2^(S + ceil(C/2) - 3)`."""
-    return 1 << min(MAX_CACHE_ENTRIES.bit_length() - 1,
-                    max(MIN_CACHE_ENTRIES.bit_length() - 1, (bits + 1) // 2 - 3))
+    return min(MAX_CACHE_ENTRIES, max(MIN_CACHE_ENTRIES, 1 << max(0, (bits + 1) // 2 - 3)))
 
 
 _GC_MIN = 1 << 22
@@ -506,8 +505,9 @@ class OxiddBDD:
         if levels != sorted(levels) or not any(r > 1 for r in roots.values()):
             return self._from_rows_by_ite(bits, var, low, high, roots)
         names = list(roots)
-        other, then, refs = regular_then(low, high, [roots[n] for n in names])
-        named = {n: int(r) for n, r in zip(names, refs.tolist(), strict=True) if r > 1}
+        other, then, fixed = regular_then(low, high, [roots[n] for n in names])
+        refs = dict(zip(names, fixed.tolist(), strict=True))
+        named = {n: r for n, r in refs.items() if r > 1}
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "rows.dddmp")
             with open(path, "wb") as fh:
@@ -519,7 +519,7 @@ class OxiddBDD:
         found = dict(zip(named, imported, strict=True))
         t, f = self.m.true(), self.m.false()
         return {n: OxNode(found[n] if n in found else (f if r & 1 else t), self)
-                for n, r in zip(names, refs.tolist(), strict=True)}
+                for n, r in refs.items()}
 
     def _from_rows_by_ite(self, bits: Sequence[str], var: Sequence[int], low: Sequence[int],
                           high: Sequence[int], roots: Mapping[str, int]) -> dict[str, OxNode]:
