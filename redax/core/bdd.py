@@ -80,6 +80,8 @@ class Node(Protocol):
 ENGINES = ("cudd", "autoref", "oxidd")
 ENGINE_VARIABLE = "REDAX_BDD_ENGINE"
 THREADS_VARIABLE = "REDAX_BDD_THREADS"
+SCRATCH_CACHE_ENTRIES = 1 << 12
+"""oxidd's apply cache in a scratch manager that only copies and moves BDDs (`sizes_in_order`)."""
 
 
 def default_engine(reordering: bool = False) -> str:
@@ -485,6 +487,19 @@ class Manager:
         table.roots.update({name: ref(u) for name, u in roots.items()})
         table.bits.extend(bit_of)
         return table
+
+    def sizes_in_order(self, roots: Mapping[str, Node], order: Mapping[str, int]
+                       ) -> dict[str, int]:
+        """The nodes of each root were its bits at the levels of `order` (bit name -> level,
+        relative levels are what count): the roots are copied to a scratch manager of the same
+        engine, in this order, and moved there, so no node of this manager moves."""
+        table = self.node_table(roots)
+        scratch = Manager(self.backend, threads=1, cache_entries=SCRATCH_CACHE_ENTRIES
+                          if self.backend == "oxidd" else None)
+        scratch._bdd.declare(*sorted(table.bits, key=self.level_of))
+        copies = scratch.from_node_table(table)
+        scratch.reorder({b: k for k, b in enumerate(sorted(table.bits, key=order.__getitem__))})
+        return {name: Manager.dag_size(u) for name, u in copies.items()}
 
     def from_node_table(self, table: NodeTable) -> dict[str, Node]:
         """The named roots of a `NodeTable` (its bits must be declared)."""

@@ -10,8 +10,11 @@ the same way, yet the first layout is 21x faster on the Dubins reach game and th
 faster on SCOTS's maze.
 
 So a game whose manager has the default layout (no `order` was given) measures, after its
-first steps, the BDD nodes of its iterate and of its state-input pairs in both layouts, moving
-the groups in place (`Manager.reorder`; every BDD stays the same set), and keeps the smaller.
+first steps, the BDD nodes of its iterate and of its state-input pairs in both layouts, and
+keeps the smaller. The other layout is counted on a scratch copy of those two BDDs
+(`Manager.sizes_in_order`); only when it is kept do the groups move in place (`Manager.reorder`;
+every BDD stays the same set). Moving every live node there and back cost the Dubins game
+0.19 s of its 1.3 s, where the copy costs a few milliseconds.
 Node counts, not seconds, decide: the choice is the same on every run and every machine. After
 5 steps they already point the way the whole game's seconds do: 5,249 against 3,581 pair nodes
 on SCOTS's vehicle (the game 6x faster in the second layout), 46,191 against 89,048 on the
@@ -32,7 +35,7 @@ MAX_STEPS = 10
 MARGIN = 0.9
 """The other layout is kept when its nodes are at most this share of the current one's."""
 MAX_LIVE_NODES = 2_000_000
-"""Above this many live nodes the game keeps its order (moving groups would cost too much)."""
+"""Above this many live nodes the game keeps its order (moving them would cost too much)."""
 
 
 def layouts(mgr: Manager) -> tuple[list[str], list[str]] | None:
@@ -80,21 +83,18 @@ class OrderProbe:
         nodes = Manager.dag_size(pairs)
         if nodes < MIN_NODES and self.steps < MAX_STEPS:
             return
-        sizes = [nodes + Manager.dag_size(z)]
         t = time.process_time()
-        self._move(1)
-        sizes.append(Manager.dag_size(pairs) + Manager.dag_size(z))
+        other = levels_of(self.mgr, self.layout, self.candidates[1])
+        sizes = [nodes + Manager.dag_size(z),
+                 sum(self.mgr.sizes_in_order({"pairs": pairs, "z": z}, other).values())]
         keep = 1 if sizes[1] <= MARGIN * sizes[0] else 0
-        if keep == 0:
-            self._move(0)
+        if keep == 1:
+            self.mgr.reorder(other)
         self.done = True
         self.layout.chosen = {"order": list(self.candidates[keep]),
-                      "candidates": [list(c) for c in self.candidates],
-                      "after_steps": self.steps, "nodes": [*sizes],
-                      "reorder_cpu_seconds": round(time.process_time() - t, 6)}
-
-    def _move(self, k: int) -> None:
-        self.mgr.reorder(levels_of(self.mgr, self.layout, self.candidates[k]))
+                              "candidates": [list(c) for c in self.candidates],
+                              "after_steps": self.steps, "nodes": [*sizes],
+                              "probe_cpu_seconds": round(time.process_time() - t, 6)}
 
 
 def order_probe(mgr: Manager) -> OrderProbe | None:

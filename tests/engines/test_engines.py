@@ -174,6 +174,20 @@ def test_oxidd_threads_and_orders() -> None:
     assert one.loads(two.dumps({"f": f[1]}))["f"] == f[0]  # the same function after reordering
 
 
+@given(tables(NBITS), tables(NBITS), st.permutations(range(NBITS)),
+       st.sampled_from(_available()))
+def test_sizes_in_another_order_are_those_after_moving_and_nothing_moves(
+        a: int, b: int, perm: list[int], engine: str) -> None:
+    mgr, bits = _manager(engine)
+    roots = {"f": table_bdd(mgr, bits, a), "g": table_bdd(mgr, bits, b), "t": mgr.true}
+    levels = {b: perm[k] for k, b in enumerate(bits)}
+    before = {b: mgr.level_of(b) for b in bits}
+    sizes = mgr.sizes_in_order(roots, levels)
+    assert {b: mgr.level_of(b) for b in bits} == before  # counted elsewhere
+    mgr.reorder(levels)
+    assert sizes == {name: mgr.dag_size(u) for name, u in roots.items()}
+
+
 def test_the_engine_switch_and_what_engines_refuse(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(EngineError, match="unknown BDD backend 'sylvan'"):
         Manager("sylvan")
