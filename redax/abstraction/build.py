@@ -568,9 +568,12 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
     first (x_0, x_next_0, x_1, ...), the order relational products want. Groups read by more
     components go on top: a variable read by many components (the Dubins heading, the lander's
     side engine) couples them, and on top it keeps the intermediate sinks of the decomposed
-    predecessor small (13x faster on the Dubins reach game than heading-last). `order` (group
-    names, i.e. sources) puts those groups first, in that order. Groups already declared keep
-    their bits. Returns the order of the groups."""
+    predecessor small (13x faster on the Dubins reach game than heading-last). Among groups
+    read equally often, those produced by different components go in the order `DecompCPre`
+    replaces their next states by default, the later component first (py above px on Dubins);
+    the rest keep the order they were first read in. `order` (group names, i.e. sources) puts
+    those groups first, in that order. Groups already declared keep their bits. Returns the
+    order of the groups."""
     spaces: dict[str, tuple[Space, int]] = {}
     groups: dict[str, list[str]] = {}
     reads: dict[str, int] = {}
@@ -586,7 +589,8 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
         for h in spec.hidden_controls:
             reads[h] = reads.get(h, 0) + 1
     outputs = {o for spec in specs for o in spec.outputs}
-    names = sorted(groups, key=lambda n: -reads.get(n, 0))
+    producer = {spec.source(o): k for k, spec in enumerate(specs) for o in spec.outputs}
+    names = _ties_as_eliminated(sorted(groups, key=lambda n: -reads.get(n, 0)), reads, producer)
     if order is not None:
         names = [n for n in order if n in groups] + [n for n in names if n not in order]
     fresh = []
@@ -602,6 +606,21 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
                          for n in groups if n in fresh},
                    {n for n in fresh if n not in produced}, reads, order is not None)
     return names
+
+
+def _ties_as_eliminated(names: list[str], reads: dict[str, int], producer: dict[str, int]
+                        ) -> list[str]:
+    """`names`, sorted by reads, with the groups that are read equally often and produced by
+    different components (`producer`: group -> index of its component) in the order in which
+    `DecompCPre` eliminates those components by default, the later component first; the other
+    groups keep their places."""
+    out = list(names)
+    for r in {reads.get(n, 0) for n in names}:
+        slots = [k for k, n in enumerate(out) if reads.get(n, 0) == r and n in producer]
+        for k, n in zip(slots, sorted((out[k] for k in slots), key=lambda n: -producer[n]),
+                        strict=True):
+            out[k] = n
+    return out
 
 
 def _record_layout(mgr: Manager, groups: dict[str, list[str]], controls: set[str],

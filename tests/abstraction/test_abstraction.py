@@ -354,6 +354,14 @@ def test_the_default_order_puts_the_most_read_group_on_top_with_its_aliases():
     assert mgr.level_of("px_0") == 0 and mgr.level_of("px_next_0") == 1
 
 
+def test_equally_read_groups_of_different_components_go_in_elimination_order():
+    groups = declare_by_sharing(Manager(), dubins_specs(4))
+    assert groups == ["theta", "v", "omega", "py", "px"]  # DecompCPre replaces py' before px'
+    x, y, u = (DynamicCover(0.0, 1.0), 3), (DynamicCover(0.0, 1.0), 3), (DynamicCover(0.0, 1.0), 2)
+    one = InterfaceSpec(inputs={"x": x, "y": y, "u": u}, outputs={"x_next": x, "y_next": y})
+    assert declare_by_sharing(Manager(), [one]) == ["x", "y", "u"]  # one component: as declared
+
+
 def test_abstracting_a_problem_declares_its_order_first():
     from redax.models.dubins import dubins_problem
     from redax.pipeline.stages import abstract_problem

@@ -189,7 +189,7 @@ def test_a_capped_run_writes_its_summary_and_says_it_differs(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["order_asked"] is None and not s["variable_order"]["given"]
     chosen = s["variable_order"]["chosen_by_game"]  # the game's choice between the layouts
-    assert chosen["candidates"][0] == ["x3", "u1", "u2", "x1", "x2"]  # by sharing
+    assert chosen["candidates"][0] == ["x3", "u1", "u2", "x2", "x1"]  # by sharing
     assert s["order"] == chosen["order"] == ["x1", "x2", "x3", "u1", "u2"]
     assert s["game_steps"] == 20 and not s["fixed_point"] and not s["matches_scots"]
     assert 0 < s["winning_cells"] < 48_018

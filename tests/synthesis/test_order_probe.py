@@ -29,7 +29,7 @@ def test_the_two_layouts_are_shared_on_top_and_controls_at_the_bottom() -> None:
     mgr, _ = _vehicle()
     assert mgr.layout is not None and not mgr.layout.explicit
     assert mgr.layout.controls == {"u1", "u2"}
-    assert layouts(mgr) == (["x3", "u1", "u2", "x1", "x2"], ["x1", "x2", "x3", "u1", "u2"])
+    assert layouts(mgr) == (["x3", "u1", "u2", "x2", "x1"], ["x1", "x2", "x3", "u1", "u2"])
 
 
 def test_moving_groups_keeps_each_group_interleaved_and_every_bit_placed() -> None:
@@ -65,7 +65,7 @@ def test_the_probe_picks_the_layout_with_fewer_nodes_the_same_way_every_run() ->
 @pytest.mark.parametrize("steps", [3, 30])
 def test_the_winning_set_does_not_depend_on_the_probe(steps: int) -> None:
     probed_mgr, probed = _vehicle()
-    fixed_mgr, fixed = _vehicle(["x3", "u1", "u2", "x1", "x2"])
+    fixed_mgr, fixed = _vehicle(["x3", "u1", "u2", "x2", "x1"])
     a, b = _game(probed_mgr, probed, steps), _game(fixed_mgr, fixed, steps)
     assert fixed_mgr.layout.explicit and fixed_mgr.layout.chosen is None  # a given order stays
     assert a.winning.count() == b.winning.count()
