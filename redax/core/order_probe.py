@@ -15,11 +15,13 @@ keeps the smaller. The other layout is counted on a scratch copy of those two BD
 (`Manager.sizes_in_order`); only when it is kept do the groups move in place (`Manager.reorder`;
 every BDD stays the same set). Moving every live node there and back cost the Dubins game
 0.19 s of its 1.3 s, where the copy costs a few milliseconds.
+
 Node counts, not seconds, decide: the choice is the same on every run and every machine. After
-5 steps they already point the way the whole game's seconds do: 5,249 against 3,581 pair nodes
-on SCOTS's vehicle (the game 6x faster in the second layout), 46,191 against 89,048 on the
-Dubins game (21x faster in the first). Results never depend on the layout, only speed. The
-choice is recorded in `mgr.layout.chosen`, and made once per manager.
+2 steps they already point the way the whole game's seconds do: 825 against 556 nodes of the
+iterate and pairs on SCOTS's vehicle (the game 6x faster in the second layout; after 6 steps
+2,610 against 1,785), 4,328 against 8,687 on the Dubins game (21x faster in the first). Results
+never depend on the layout, only speed. The choice is recorded in `mgr.layout.chosen`, and made
+once per manager.
 """
 
 from __future__ import annotations
@@ -28,8 +30,9 @@ import time
 
 from redax.core.bdd import GroupLayout, Manager, Node
 
-MIN_NODES = 2_000
-"""Pair nodes from which the layouts are compared (smaller BDDs do not tell them apart)."""
+MIN_NODES = 500
+"""Pair nodes from which the layouts are compared (smaller BDDs do not tell them apart); each
+step before the comparison runs in the layout the game may leave."""
 MAX_STEPS = 10
 """Steps after which they are compared whatever the pairs' size."""
 MARGIN = 0.9
