@@ -4,7 +4,8 @@ Usage: ``python scripts/bench_bundle.py FILE... [--repeat 3] [--out results.json
 controllers of ``python scripts/dubins.py --bits 7 --out /tmp/d7`` and ``--bits 9 --out /tmp/d9``.
 Each controller is written in both formats side by side (beside it, as ``NAME.v1.redax`` and
 ``NAME.v2.redax``); each file is then loaded `repeat` times into a fresh manager (the best wall
-time is reported, with its CPU time), and both loads are checked to give the same BDD nodes.
+time is reported, with its CPU time), and both loads are checked to give the same functions,
+compared in one manager (two managers may list the same nodes in another order).
 """
 
 from __future__ import annotations
@@ -36,19 +37,20 @@ def bench(path: Path, repeat: int) -> dict:
     mgr, bundle = read_bundle(path)
     row: dict = {"file": str(path), "nodes_allowed": mgr.dag_size(bundle.roots["allowed"]),
                  "nodes_all_roots": len(mgr.node_table(bundle.roots).var)}
-    tables = []
+    loaded = []
     for version in (1, 2):
         out = path.with_suffix(f".v{version}.redax")
         wall, cpu = time.perf_counter(), time.process_time()
         write_bundle(out, mgr, bundle, version=version)
         write_wall, write_cpu = time.perf_counter() - wall, time.process_time() - cpu
         load_wall, load_cpu, ctrl = timed_load(out, repeat)
-        tables.append(ctrl.mgr.node_table({"allowed": ctrl.allowed,
-                                           **{f"l{k}": z for k, z in enumerate(ctrl.levels)}}))
+        loaded.append((ctrl.mgr, {"allowed": ctrl.allowed,
+                                  **{f"l{k}": z for k, z in enumerate(ctrl.levels)}}))
         row[f"v{version}"] = {"bytes": os.path.getsize(out), "write_s": round(write_wall, 3),
                               "write_cpu_s": round(write_cpu, 3), "load_s": round(load_wall, 3),
                               "load_cpu_s": round(load_cpu, 3)}
-    if tables[0] != tables[1]:
+    (mgr1, roots1), (mgr2, roots2) = loaded
+    if mgr1.from_node_table(mgr2.node_table(roots2)) != roots1:  # in one manager: as functions
         raise SystemExit(f"{path}: the two formats loaded different BDDs")
     row["size_ratio"] = round(row["v1"]["bytes"] / row["v2"]["bytes"], 1)
     row["load_speedup"] = round(row["v1"]["load_s"] / row["v2"]["load_s"], 1)
