@@ -568,10 +568,11 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
     first (x_0, x_next_0, x_1, ...), the order relational products want. Groups read by more
     components go on top: a variable read by many components (the Dubins heading, the lander's
     side engine) couples them, and on top it keeps the intermediate sinks of the decomposed
-    predecessor small (13x faster on the Dubins reach game than heading-last). Among groups
-    read equally often, those produced by different components go in the order `DecompCPre`
-    replaces their next states by default, the later component first (py above px on Dubins);
-    the rest keep the order they were first read in. `order` (group names, i.e. sources) puts
+    predecessor small (13x faster on the Dubins reach game than heading-last). Groups read
+    equally often and produced by components that do not read each other's go in the order
+    `DecompCPre` replaces their next states by default (py above px on Dubins, 12-15% faster
+    there); the rest keep the order they were first read in (coupled components, like the
+    lander's attitude, ran 2x the nodes the other way). `order` (group names, i.e. sources) puts
     those groups first, in that order. Groups already declared keep their bits. Returns the
     order of the groups."""
     spaces: dict[str, tuple[Space, int]] = {}
@@ -590,7 +591,10 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
             reads[h] = reads.get(h, 0) + 1
     outputs = {o for spec in specs for o in spec.outputs}
     producer = {spec.source(o): k for k, spec in enumerate(specs) for o in spec.outputs}
-    names = _ties_as_eliminated(sorted(groups, key=lambda n: -reads.get(n, 0)), reads, producer)
+    read_by = [{spec.source(a.name) for a in spec.axes("inputs")} | set(spec.hidden_controls)
+               for spec in specs]
+    names = _ties_as_eliminated(sorted(groups, key=lambda n: -reads.get(n, 0)), reads, producer,
+                                read_by)
     if order is not None:
         names = [n for n in order if n in groups] + [n for n in names if n not in order]
     fresh = []
@@ -601,24 +605,30 @@ def declare_by_sharing(mgr: Manager, specs: Sequence[InterfaceSpec],
         if all(mgr.declared_bits(g) == 0 for g in group):
             mgr.declare(*group, bits=max(spaces[g][1] for g in group))
             fresh.append(n)
-    produced = {spec.source(o) for spec in specs for o in spec.outputs}
     _record_layout(mgr, {n: sorted(groups[n], key=lambda v: v in outputs)
                          for n in groups if n in fresh},
-                   {n for n in fresh if n not in produced}, reads, order is not None)
+                   {n for n in fresh if n not in producer}, reads, order is not None)
     return names
 
 
-def _ties_as_eliminated(names: list[str], reads: dict[str, int], producer: dict[str, int]
-                        ) -> list[str]:
-    """`names`, sorted by reads, with the groups that are read equally often and produced by
-    different components (`producer`: group -> index of its component) in the order in which
-    `DecompCPre` eliminates those components by default, the later component first; the other
-    groups keep their places."""
+def _ties_as_eliminated(names: list[str], reads: dict[str, int], producer: dict[str, int],
+                        read_by: list[set[str]]) -> list[str]:
+    """`names`, sorted by reads, where the groups read equally often are produced by different
+    components, none of which reads another of those groups (`producer`: group -> index of its
+    component; `read_by[k]`: the groups component k reads): those go in the order `DecompCPre`
+    eliminates such components by default, more readers besides the producer first, then the
+    later component. Groups of coupled components, and all others, keep their places."""
     out = list(names)
     for r in {reads.get(n, 0) for n in names}:
         slots = [k for k, n in enumerate(out) if reads.get(n, 0) == r and n in producer]
-        for k, n in zip(slots, sorted((out[k] for k in slots), key=lambda n: -producer[n]),
-                        strict=True):
+        tied = [out[k] for k in slots]
+        makers = [producer[n] for n in tied]
+        if len(set(makers)) < len(tied) or any(m != n and m in read_by[producer[n]]
+                                               for n in tied for m in tied):
+            continue
+        # of equal reads, a group its producer does not read has one more other reader
+        tied.sort(key=lambda n: (n in read_by[producer[n]], -producer[n]))
+        for k, n in zip(slots, tied, strict=True):
             out[k] = n
     return out
 

@@ -135,10 +135,11 @@ class NodeTable:
 
 @dataclass
 class GroupLayout:
-    """The variable groups of a manager, in declaration order: each group's names (a variable,
-    its aliases and its `_next` copy, bits interleaved), which groups are controls, how many
-    components read each, and whether the order was given (`explicit`) or is the default one,
-    which a game may change by measurement (`redax.core.order_probe`); `chosen` records that choice.
+    """The variable groups of a manager, in the order the specs first name them: each group's
+    names (a variable, its aliases and its `_next` copy, bits interleaved), which groups are
+    controls, how many components read each, and whether the order was given (`explicit`) or
+    is the default one, which a game may change by measurement (`redax.core.order_probe`);
+    `chosen` records that choice.
     """
 
     groups: dict[str, list[str]]
@@ -189,6 +190,8 @@ class Manager:
             raise EngineError(f"max_memory must be positive, got {max_memory}")
         self.backend = backend
         self.threads = 1
+        self.max_memory: int | None = None
+        """The cap `set_max_memory` set, in bytes (None: none)."""
         if backend == "oxidd":
             try:
                 from redax.core.oxidd_engine import OxiddBDD
@@ -490,12 +493,20 @@ class Manager:
 
     def sizes_in_order(self, roots: Mapping[str, Node], order: Mapping[str, int]
                        ) -> dict[str, int]:
-        """The nodes of each root were its bits at the levels of `order` (bit name -> level,
-        relative levels are what count): the roots are copied to a scratch manager of the same
-        engine, in this order, and moved there, so no node of this manager moves."""
+        """The nodes each root would have if its bits were at the levels of `order` (bit name
+        -> level; only the relative order counts). The roots are copied, in this manager's
+        order, to a scratch manager of the same engine and moved there, so no node here moves;
+        under a `max_memory` cap the scratch manager gets what is left of it."""
         table = self.node_table(roots)
-        scratch = Manager(self.backend, threads=1, cache_entries=SCRATCH_CACHE_ENTRIES
-                          if self.backend == "oxidd" else None)
+        missing = [b for b in table.bits if b not in order]
+        if missing:
+            raise EngineError(f"the order gives no level to the bits {missing}")
+        room = None if self.max_memory is None else self.max_memory - self.memory_in_use()
+        if room is not None and room <= 0:
+            raise BDDMemoryError(f"no memory is left under max_memory={self.max_memory} for a "
+                                 "scratch copy")
+        scratch = Manager(self.backend, threads=1, max_memory=room,
+                          cache_entries=SCRATCH_CACHE_ENTRIES if self.backend == "oxidd" else None)
         scratch._bdd.declare(*sorted(table.bits, key=self.level_of))
         copies = scratch.from_node_table(table)
         scratch.reorder({b: k for k, b in enumerate(sorted(table.bits, key=order.__getitem__))})

@@ -14,7 +14,8 @@ first steps, the BDD nodes of its iterate and of its state-input pairs in both l
 keeps the smaller. The other layout is counted on a scratch copy of those two BDDs
 (`Manager.sizes_in_order`); only when it is kept do the groups move in place (`Manager.reorder`;
 every BDD stays the same set). Moving every live node there and back cost the Dubins game
-0.19 s of its 1.3 s, where the copy costs a few milliseconds.
+0.19 s of its 1.3 s, where the copy costs 15 ms. Where a memory cap leaves no room for the
+copy, the layout stays.
 
 Node counts, not seconds, decide: the choice is the same on every run and every machine. After
 2 steps they already point the way the whole game's seconds do: 825 against 556 nodes of the
@@ -28,7 +29,7 @@ from __future__ import annotations
 
 import time
 
-from redax.core.bdd import GroupLayout, Manager, Node
+from redax.core.bdd import GroupLayout, Manager, Node, is_memory_error
 
 MIN_NODES = 500
 """Pair nodes from which the layouts are compared (smaller BDDs do not tell them apart); each
@@ -43,8 +44,8 @@ MAX_LIVE_NODES = 2_000_000
 
 def layouts(mgr: Manager) -> tuple[list[str], list[str]] | None:
     """The two candidate group orders (top first) of `mgr`: its current one, and the states
-    by reads ascending (declaration order among equals) above the controls; None when the
-    order was given, already chosen, or both are the same."""
+    by reads ascending (in the order the specs first name them among equals) above the
+    controls; None when the order was given, already chosen, or both are the same."""
     lay = mgr.layout
     if lay is None or lay.explicit or lay.chosen is not None:
         return None
@@ -88,15 +89,19 @@ class OrderProbe:
             return
         t = time.process_time()
         other = levels_of(self.mgr, self.layout, self.candidates[1])
-        sizes = [nodes + Manager.dag_size(z),
-                 sum(self.mgr.sizes_in_order({"pairs": pairs, "z": z}, other).values())]
-        keep = 1 if sizes[1] <= MARGIN * sizes[0] else 0
+        current, moved = nodes + Manager.dag_size(z), None
+        try:
+            moved = sum(self.mgr.sizes_in_order({"pairs": pairs, "z": z}, other).values())
+        except Exception as exc:  # no room under the memory cap: the layout stays
+            if not is_memory_error(exc):
+                raise
+        keep = 1 if moved is not None and moved <= MARGIN * current else 0
         if keep == 1:
             self.mgr.reorder(other)
         self.done = True
         self.layout.chosen = {"order": list(self.candidates[keep]),
                               "candidates": [list(c) for c in self.candidates],
-                              "after_steps": self.steps, "nodes": [*sizes],
+                              "after_steps": self.steps, "nodes": [current, moved],
                               "probe_cpu_seconds": round(time.process_time() - t, 6)}
 
 

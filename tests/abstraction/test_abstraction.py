@@ -360,6 +360,14 @@ def test_equally_read_groups_of_different_components_go_in_elimination_order():
     x, y, u = (DynamicCover(0.0, 1.0), 3), (DynamicCover(0.0, 1.0), 3), (DynamicCover(0.0, 1.0), 2)
     one = InterfaceSpec(inputs={"x": x, "y": y, "u": u}, outputs={"x_next": x, "y_next": y})
     assert declare_by_sharing(Manager(), [one]) == ["x", "y", "u"]  # one component: as declared
+    coupled = [InterfaceSpec(inputs={"x": x, "y": y, "u": u}, outputs={"x_next": x}),
+               InterfaceSpec(inputs={"x": x, "y": y, "u": u}, outputs={"y_next": y})]
+    assert declare_by_sharing(Manager(), coupled) == ["x", "y", "u"]  # they read each other's
+    apart = [InterfaceSpec(inputs={"x": x, "u": u}, outputs={"x_next": x}),
+             InterfaceSpec(inputs={"u": u}, outputs={"y_next": y}),
+             InterfaceSpec(inputs={"y": y, "u": u}, outputs={"z_next": x})]
+    # x and y are read once each; y's producer does not read y, so y has the other reader
+    assert declare_by_sharing(Manager(), apart)[1:3] == ["y", "x"]
 
 
 def test_abstracting_a_problem_declares_its_order_first():

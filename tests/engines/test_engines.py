@@ -188,6 +188,23 @@ def test_sizes_in_another_order_are_those_after_moving_and_nothing_moves(
     assert sizes == {name: mgr.dag_size(u) for name, u in roots.items()}
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_sizes_in_another_order_need_every_bit_placed_and_room_under_the_cap(engine: str) -> None:
+    mgr, bits = _manager(engine)
+    f = table_bdd(mgr, bits, 0x9F3A_51C7_0E2B_66D4)
+    with pytest.raises(EngineError, match="no level"):
+        mgr.sizes_in_order({"f": f}, {b: k for k, b in enumerate(bits[1:])})
+    if engine == "autoref":  # no cap
+        return
+    if engine == "cudd":  # nothing is left
+        mgr.set_max_memory(mgr.memory_in_use())
+    else:  # room for 4,096 nodes, not for a scratch manager's apply cache besides
+        from redax.core.oxidd_engine import BYTES_PER_NODE
+        mgr.set_max_memory(mgr.memory_in_use() + 4096 * BYTES_PER_NODE)
+    with pytest.raises(BDDMemoryError):
+        mgr.sizes_in_order({"f": f}, {b: k for k, b in enumerate(reversed(bits))})
+
+
 def test_the_engine_switch_and_what_engines_refuse(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(EngineError, match="unknown BDD backend 'sylvan'"):
         Manager("sylvan")
