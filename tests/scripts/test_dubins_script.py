@@ -76,7 +76,8 @@ def test_two_runs_with_the_default_seed_print_the_same_numbers(tmp_path):
     for s in (sa, sb):
         for k in TIMINGS:
             s.pop(k)
-    assert sa == sb
+        s["variable_order"]["chosen_by_game"].pop("probe_cpu_seconds")  # the probe's time
+    assert sa == sb  # the probe's choice and node counts included
     # a box 3.2 cells wide always holds a whole cell, so no box is dropped
     assert sa["abstraction"]["samples"]["F_x"] == 3000
 
