@@ -622,9 +622,8 @@ def _ties_as_eliminated(names: list[str], reads: dict[str, int], producer: dict[
     for r in {reads.get(n, 0) for n in names}:
         slots = [k for k, n in enumerate(out) if reads.get(n, 0) == r and n in producer]
         tied = [out[k] for k in slots]
-        makers = [producer[n] for n in tied]
-        if len(set(makers)) < len(tied) or any(m != n and m in read_by[producer[n]]
-                                               for n in tied for m in tied):
+        if len({producer[n] for n in tied}) < len(tied) or any(
+                m != n and m in read_by[producer[n]] for n in tied for m in tied):
             continue
         # of equal reads, a group its producer does not read has one more other reader
         tied.sort(key=lambda n: (n in read_by[producer[n]], -producer[n]))

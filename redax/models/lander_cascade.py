@@ -60,7 +60,7 @@ from redax.abstraction.overapprox import (
     end_and_hull,
 )
 from redax.abstraction.samplers import Exhaustive
-from redax.core.bdd import Manager
+from redax.core.bdd import Manager, default_engine
 from redax.core.interface import Interface
 from redax.core.interval import Interval, cos, sin, square, stack
 from redax.errors import SpaceError, SynthesisError
@@ -415,8 +415,11 @@ def cascade_manager() -> Manager:
     """A manager on the default engine for the cascade, with oxidd's largest apply cache: made
     at the inner loop's first operation, it would be sized for the inner loop's 41 bits, where
     the outer game (58 bits) runs 1.2-1.26x faster with it (255 s against 320 s CPU, 313 s
-    against 380 s, side by side). Under a memory cap the cache stays within an eighth of it."""
-    from redax.core.oxidd_engine import MAX_CACHE_ENTRIES  # the engine is optional here
+    against 380 s, side by side). Under a memory cap the cache stays within an eighth of it.
+    On another default engine (`REDAX_BDD_ENGINE`, or no oxidd installed), a plain manager."""
+    if default_engine() != "oxidd":
+        return Manager()
+    from redax.core.oxidd_engine import MAX_CACHE_ENTRIES  # imports oxidd itself
 
     return Manager(cache_entries=MAX_CACHE_ENTRIES)
 

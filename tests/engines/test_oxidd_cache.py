@@ -73,3 +73,15 @@ def test_a_cap_below_a_made_cache_is_refused_by_name() -> None:
     _ = mgr.true  # the manager is made: its 84 MB cache stays
     with pytest.raises(BDDMemoryError, match="leaves no room for oxidd's nodes past its"):
         mgr.set_max_memory(50 << 20)
+
+
+def test_the_cascade_asks_for_the_largest_cache_on_oxidd_only(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from redax.core.bdd import ENGINE_VARIABLE
+    from redax.models.lander_cascade import cascade_manager
+
+    monkeypatch.delenv(ENGINE_VARIABLE, raising=False)
+    mgr = cascade_manager()
+    assert (mgr.backend, mgr.raw.asked) == ("oxidd", ox.MAX_CACHE_ENTRIES)
+    monkeypatch.setenv(ENGINE_VARIABLE, "cudd")
+    assert cascade_manager().backend == "cudd"  # no oxidd setting reaches another engine
