@@ -458,8 +458,6 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     tasks = [(lo[s:s + rows], hi[s:s + rows], u[s:s + rows], spec.period,
               int(np.random.SeedSequence([seed, c]).generate_state(1)[0]), cols, *hold)
              for c, s in enumerate(range(0, len(lo), rows))]
-    results = _run_checkpointed(tasks, (overapprox, system), executor, large, progress,
-                                checkpoint)
     k = len(cols)
     out_lo = np.empty((n, k), np.int64)
     out_hi = np.empty((n, k), np.int64)
@@ -467,22 +465,28 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     moves: dict[str, float] = {}
     held_blocked = 0
     start = 0
-    for c, (ylo, yhi) in enumerate(results):  # chunk by chunk: temporaries of a chunk's size
-        results[c] = ()
+    per = rows // ncombo
+
+    def absorb(c: int, result: tuple[np.ndarray, ...]) -> None:
+        """Task c's successor boxes as cell ranges, as soon as it is done: no task's boxes
+        wait for the others (their temporaries, a chunk's size, are reused)."""
+        nonlocal held_blocked, start
+        ylo, yhi = result
         if ncombo > 1:  # cover every hidden-control combination
             ylo = ylo.reshape(len(ylo) // ncombo, ncombo, k).min(axis=1)
             yhi = yhi.reshape(len(yhi) // ncombo, ncombo, k).max(axis=1)
-        rows = slice(start, start + len(ylo))
+        at = slice(c * per, c * per + len(ylo))
         start += len(ylo)
         for w, (a, _) in enumerate(plan.outs):
-            out_lo[rows, w], out_hi[rows, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w],
-                                                                   yhi[:, w])
-            ok[rows] &= okw
-        for name, move in _moves(plan, axes, in_lo[rows], in_hi[rows], ylo, yhi,
-                                 ok[rows]).items():
+            out_lo[at, w], out_hi[at, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w],
+                                                               yhi[:, w])
+            ok[at] &= okw
+        for name, move in _moves(plan, axes, in_lo[at], in_hi[at], ylo, yhi, ok[at]).items():
             moves[name] = max(move, moves.get(name, 0.0))
         if hold:
             held_blocked += int(np.isnan(ylo).any(axis=1).sum())
+
+    _run_checkpointed(tasks, (overapprox, system), executor, large, progress, checkpoint, absorb)
     if start != n:
         raise RedaxError(f"the sampling tasks returned {start} successor boxes for {n} samples")
     meta: JSONObject = {"sampler": repr(sampler), "overapprox": overapprox.label,
@@ -537,25 +541,33 @@ def _warn_slow_steps(plan: SamplingPlan, moves: dict[str, float], meta: dict) ->
 
 
 def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoice, large: bool,
-                      progress: bool, checkpoint: CheckpointLike | SamplingCheckpoint | None
-                      ) -> list[tuple[np.ndarray, ...]]:
-    """`run_tasks` of the successor tasks, skipping (and recording) those in `checkpoint`."""
+                      progress: bool, checkpoint: CheckpointLike | SamplingCheckpoint | None,
+                      absorb: Callable[[int, tuple[np.ndarray, ...]], None]) -> None:
+    """`run_tasks` of the successor tasks, each result handed to `absorb(i, result)` as it
+    arrives, skipping (and recording) those in `checkpoint`."""
     if checkpoint is None:
-        return run_tasks(_successor_task, tasks, shared, executor, large=large,
-                         progress=progress)
+        run_tasks(_successor_task, tasks, shared, executor, large=large, progress=progress,
+                  on_result=absorb, keep_results=False)
+        return
     store = checkpoint if isinstance(checkpoint, SamplingCheckpoint) else \
         SamplingCheckpoint(checkpoint)
     keys = [task_key(t, repr(shared[0])) for t in tasks]
     todo = [i for i, k in enumerate(keys) if k not in store]
+    for i in sorted(set(range(len(tasks))) - set(todo)):
+        absorb(i, store.get(keys[i]))
+
+    def done(j: int, result: tuple[np.ndarray, ...]) -> None:
+        store.add(keys[todo[j]], result)
+        absorb(todo[j], result)
+
     try:
         run_tasks(_successor_task, [tasks[i] for i in todo], shared, executor, large=large,
-                  progress=progress, on_result=lambda j, r: store.add(keys[todo[j]], r))
+                  progress=progress, on_result=done, keep_results=False)
     except BaseException:
         store.flush()
         raise
     if store.checkpoint.final:
         store.flush()
-    return [store.get(k) for k in keys]
 
 
 # ------------------------------------------------------------------------------ BDD building
@@ -660,7 +672,9 @@ def build(mgr: Manager, samples: Samples, *, check: bool = True, method: str = "
         parts: tuple[np.ndarray, ...] = arrays
     else:  # the rows of the samples with a successor box (take: 5x boolean indexing)
         keep = np.flatnonzero(samples.ok)
-        parts = tuple(np.take(a, keep, axis=0) for a in arrays)
+        lo = np.take(samples.in_lo, keep, axis=0)
+        hi = lo if samples.in_hi is samples.in_lo else np.take(samples.in_hi, keep, axis=0)
+        parts = (lo, hi, *(np.take(a, keep, axis=0) for a in arrays[2:]))  # one array stays one
     if method == "auto":
         method = "table" if table_fits(ins, outs, parts[2], parts[3]) else "tree"
     if method == "table":

@@ -106,18 +106,19 @@ def table_fits(ins: Sequence[Axis], outs: Sequence[Axis], out_lo: np.ndarray,
 
 
 def _cover(ins: Sequence[Axis], in_lo: np.ndarray, in_hi: np.ndarray
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """All (sample, fine cell) pairs: sample ids and flat cell indices (C order over ins)."""
+           ) -> tuple[np.ndarray | None, np.ndarray]:
+    """All (sample, fine cell) pairs: sample ids and flat cell indices (C order over ins); no
+    ids (None) where sample j is the one cell `flat[j]`."""
     n = len(in_lo)
     m = [a.ncells for a in ins]
     strides = [math.prod(m[v + 1:]) for v in range(len(ins))]
+    base = in_lo @ np.array(strides, dtype=np.int64) if ins else np.zeros(n, np.int64)
+    if in_lo is in_hi:  # one cell per sample: `Exhaustive` gives one array for both
+        return None, base
     length = in_hi - in_lo + 1
-    base = np.zeros(n, np.int64)
-    for v in range(len(ins)):
-        base += in_lo[:, v] * strides[v]
     varying = [v for v in range(len(ins)) if np.any(length[:, v] > 1)]
-    if not varying:  # one cell per sample (the exhaustive traversal)
-        return np.arange(n), base
+    if not varying:  # one cell per sample
+        return None, base
     count = np.prod(length, axis=1)
     sid = np.repeat(np.arange(n), count)
     flat = base[sid]
@@ -160,11 +161,13 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(cols[::-1], axis=1).astype(rows.dtype), inverse
 
 
-def _intersect(axis: Axis, sid: np.ndarray, flat: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-               ncells: int, single: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Per fine cell, the intersection of the output ranges of the samples covering it;
-    `single`: no cell is covered twice (`flat` has no repeats), so nothing is intersected."""
-    lo_s, hi_s = (lo, hi) if len(sid) == len(lo) else (lo[sid], hi[sid])  # sid: 0..n-1
+def _intersect(axis: Axis, sid: np.ndarray | None, flat: np.ndarray, lo: np.ndarray,
+               hi: np.ndarray, ncells: int, single: bool = False
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Per fine cell, the intersection of the output ranges of the samples covering it (`sid`,
+    `flat`: `_cover`'s pairs); `single`: no cell is covered twice (`flat` has no repeats), so
+    nothing is intersected."""
+    lo_s, hi_s = (lo, hi) if sid is None else (lo[sid], hi[sid])
     if axis.periodic:
         m = axis.ncells
         full = hi_s - lo_s + 1 >= m
@@ -244,8 +247,11 @@ def _range_leaves(lo: np.ndarray, hi: np.ndarray, live: np.ndarray,
         distinct, inverse = unique_rows(np.stack([lo[live], hi[live]], axis=1))
         leaves[live] = inverse + 1
         return distinct, leaves
-    key = (lo - base_lo) * span_hi + (hi - base_hi)
-    key = np.where(live, key, size)  # a slot of its own for the cells that are not live
+    key = lo - base_lo  # (lo - base_lo) * span_hi + (hi - base_hi), in place
+    key *= span_hi
+    key += hi
+    key -= base_hi
+    key[~live] = size  # a slot of its own for the cells that are not live
     seen = np.zeros(size + 1, dtype=bool)
     seen[key] = True
     seen[size] = False

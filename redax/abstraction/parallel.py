@@ -281,10 +281,12 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
 def run_tasks(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared: object = None,
               executor: ExecutorChoice = "serial", *, large: bool = False,
               progress: bool = False, desc: str = "sampling",
-              on_result: Callable[[int, R], None] | None = None) -> list[R]:
+              on_result: Callable[[int, R], None] | None = None,
+              keep_results: bool = True) -> list[R]:
     """`[fn(shared, *t) for t in tasks]` on the chosen executor; `large` tells "auto" to use a
     local process pool (one worker per core). `on_result(i, r)` sees each result as it arrives
-    (in completion order), e.g. to checkpoint finished tasks."""
+    (in completion order), e.g. to checkpoint finished tasks. With `keep_results=False` each
+    result goes to `on_result` alone and `[]` is returned: none waits for the others."""
     pool = executor if isinstance(executor, LocalPool) else None
     kind = "auto" if executor is None else executor if isinstance(executor, str) else None
     if kind == "auto":
@@ -297,10 +299,10 @@ def run_tasks(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared:
     bar = None
     if progress:
         bar = progress_bar(total=len(tasks), desc=desc, leave=False)
-    out: dict[int, R] = {}
+    out: dict[int, R | None] = {}
 
     def keep(i: int, r: R) -> None:
-        out[i] = r
+        out[i] = r if keep_results else None
         if bar is not None:
             bar.update()
         if on_result is not None:
@@ -321,11 +323,12 @@ def run_tasks(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared:
     finally:
         if bar is not None:
             bar.close()
-    return [out[i] for i in range(len(tasks))]
+    return [cast(R, out[i]) for i in range(len(tasks))] if keep_results else []
 
 
 def _run_pool(fn: Callable[..., R], tasks: Sequence[tuple[object, ...]], shared: object,
-              pool: LocalPool, keep: Callable[[int, R], None], out: dict[int, R]) -> None:
+              pool: LocalPool, keep: Callable[[int, R], None], out: dict[int, R | None]
+              ) -> None:
     """Local pool; a pool whose worker died is replaced and the unfinished tasks run again."""
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool

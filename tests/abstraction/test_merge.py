@@ -113,6 +113,25 @@ def test_blocked_samples_contribute_nothing():
     assert f.count_nb() == 4
 
 
+@settings(max_examples=20)
+@given(st.integers(0, 2**31), st.booleans())
+def test_one_array_for_both_ends_gives_the_bdd_of_two(seed, some_blocked):
+    """`Exhaustive` hands `build` one array as `in_lo` and `in_hi` (the table skips their
+    difference then): the BDD is that of two equal arrays, on the table and the trees."""
+    rng = np.random.default_rng(seed)
+    cells = np.array([(x, t, u) for x in range(8) for t in range(16) for u in range(2)])
+    y = np.minimum(cells[:, :1], 7 - cells[:, 2:])  # g: y = min(x, 7 - u), a = th
+    out_lo = np.concatenate([y - rng.integers(0, 2, y.shape), cells[:, 1:2]], axis=1)
+    out_hi = np.concatenate([y + rng.integers(0, 2, y.shape), cells[:, 1:2] + 1], axis=1)
+    out_lo[:, 0], out_hi[:, 0] = np.clip(out_lo[:, 0], 0, 7), np.clip(out_hi[:, 0], 0, 7)
+    ok = rng.random(len(cells)) > 0.2 if some_blocked else np.ones(len(cells), dtype=bool)
+    mgr = Manager()
+    shared = build(mgr, Samples(SPEC, cells, cells, out_lo, out_hi, ok), method="table")
+    two = Samples(SPEC, cells, cells.copy(), out_lo, out_hi, ok)
+    assert shared.pred == build(mgr, two, method="table").pred == build(mgr, two,
+                                                                         method="tree").pred
+
+
 SPACES = {"dyn": lambda k: (DynamicCover(0.0, 1.0), k), "ring": lambda k: (TH, k),
           "fixed": lambda k: (FixedCover(0.0, 1.0, 3 + 2 * k), None),
           "loop": lambda k: (FixedCover(0.0, 1.0, 2 * k + 2, periodic=True), None)}

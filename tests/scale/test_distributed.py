@@ -98,6 +98,20 @@ def test_results_come_once_per_task_in_task_order(dask_cluster) -> None:
     assert out == [k * k + 1 for k in range(30)] and sorted(seen) == list(range(30))
 
 
+@pytest.mark.parametrize("executor", ["serial", "pool"])
+def test_results_not_kept_reach_on_result_once_each(executor) -> None:
+    pool = LocalPool(2) if executor == "pool" else None
+    seen: dict[int, int] = {}
+
+    def once(i: int, r: int) -> None:
+        assert i not in seen
+        seen[i] = r
+
+    out = run_tasks(_square, [(k,) for k in range(12)], 1, pool or "serial", on_result=once,
+                    keep_results=False)
+    assert out == [] and seen == {k: k * k + 1 for k in range(12)}
+
+
 def _square(shared: int, k: int) -> int:
     return k * k + shared
 
