@@ -249,6 +249,8 @@ def open_executor(kind: str = "auto", *, scheduler: str | None = None,
                 del os.environ[added]
             os.environ.update(environ)
         client = distributed.Client(scheduler if cluster is None else cluster)
+        if cluster is not None:  # `share` scatters to the workers connected at the time: all
+            client.wait_for_workers(len(cluster.workers))
         dask_ex = DaskExecutor(client, cluster)
         try:
             yield dask_ex
