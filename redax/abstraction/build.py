@@ -428,9 +428,10 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     4096 boxes, or, for an over-approximator that draws no random numbers (`chunk_rows`: the
     growth bound, box functions) sampled in this process, `chunk_rows(d, m)` boxes (by memory,
     `redax.abstraction.overapprox.chunk_rows_for`), whose results do not depend on the chunks.
-    `checkpoint` (a path, `redax.files.checkpoint.Checkpoint` or `SamplingCheckpoint`) keeps
-    finished chunks on disk: a rerun with the same file only samples the chunks it lacks, and gives
-    the same samples.
+    Each chunk's successor boxes become cell ranges as soon as the chunk is done, so no chunk's
+    boxes wait for the others. `checkpoint` (a path, `redax.files.checkpoint.Checkpoint` or
+    `SamplingCheckpoint`) keeps finished chunks on disk: a rerun with the same file only samples
+    the chunks it lacks, and gives the same samples.
     """
     system = _system_of(spec, system, overapprox)
     plan = _resolve(spec, system)
@@ -464,19 +465,20 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
     ok = np.ones(n, dtype=bool)
     moves: dict[str, float] = {}
     held_blocked = 0
-    start = 0
     per = rows // ncombo
 
     def absorb(c: int, result: tuple[np.ndarray, ...]) -> None:
-        """Task c's successor boxes as cell ranges, as soon as it is done: no task's boxes
-        wait for the others (their temporaries, a chunk's size, are reused)."""
-        nonlocal held_blocked, start
+        """Task c's successor boxes (of samples `c * per ..`) as cell ranges."""
+        nonlocal held_blocked
         ylo, yhi = result
+        want = min(per, n - c * per) * ncombo
+        if len(ylo) != want or len(yhi) != want:
+            raise RedaxError(f"sampling task {c} returned {len(ylo)} successor boxes for "
+                             f"{want} simulated boxes")
         if ncombo > 1:  # cover every hidden-control combination
             ylo = ylo.reshape(len(ylo) // ncombo, ncombo, k).min(axis=1)
             yhi = yhi.reshape(len(yhi) // ncombo, ncombo, k).max(axis=1)
         at = slice(c * per, c * per + len(ylo))
-        start += len(ylo)
         for w, (a, _) in enumerate(plan.outs):
             out_lo[at, w], out_hi[at, w], okw = meeting_ranges(a.space, a.bits, ylo[:, w],
                                                                yhi[:, w])
@@ -487,8 +489,6 @@ def sample(spec: InterfaceSpec, system: SystemShape | None, sampler: Sampler,
             held_blocked += int(np.isnan(ylo).any(axis=1).sum())
 
     _run_checkpointed(tasks, (overapprox, system), executor, large, progress, checkpoint, absorb)
-    if start != n:
-        raise RedaxError(f"the sampling tasks returned {start} successor boxes for {n} samples")
     meta: JSONObject = {"sampler": repr(sampler), "overapprox": overapprox.label,
             "overapprox_repr": repr(overapprox), "sound": bool(overapprox.sound),
             "samples": int(n), "simulated_boxes": int(len(lo)), "simulated_points": int(points),

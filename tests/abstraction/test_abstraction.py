@@ -18,6 +18,7 @@ from redax import (
     InterfaceSpec,
     Manager,
     RandomBoxes,
+    RedaxError,
     ShiftedGrids,
     SignatureMismatchError,
     SoundBox,
@@ -383,3 +384,18 @@ def test_abstracting_a_problem_declares_its_order_first():
               for x in ("px", "py", "theta")}
     assert all(d == [1, 1, 1, 1] for d in levels.values()) and fresh.level_of("theta_0") == 0
     assert all(c.meta["transitions"] >= c.count_nb() > 0 for c in comps.values())
+
+
+class _DropsARow:
+    """A box over-approximator that loses the last successor box of every chunk."""
+
+    label, sound = "drops-a-row", True
+
+    def bounds(self, system, lo, hi, u, period, seed):
+        return lo[:-1], hi[:-1]
+
+
+def test_a_task_that_returns_too_few_boxes_is_named() -> None:
+    spec = InterfaceSpec(inputs={"x": (POS, 4)}, outputs={"x_next": (POS, 4)})
+    with pytest.raises(RedaxError, match="sampling task 0 returned 15 successor boxes for 16"):
+        sample(spec, None, Exhaustive(), _DropsARow())
