@@ -552,9 +552,12 @@ def _run_checkpointed(tasks: list[tuple], shared: tuple, executor: ExecutorChoic
     store = checkpoint if isinstance(checkpoint, SamplingCheckpoint) else \
         SamplingCheckpoint(checkpoint)
     keys = [task_key(t, repr(shared[0])) for t in tasks]
-    todo = [i for i, k in enumerate(keys) if k not in store]
-    for i in sorted(set(range(len(tasks))) - set(todo)):
-        absorb(i, store.get(keys[i]))
+    todo = []
+    for i, k in enumerate(keys):  # the finished tasks now, the others as they finish
+        if k in store:
+            absorb(i, store.get(k))
+        else:
+            todo.append(i)
 
     def done(j: int, result: tuple[np.ndarray, ...]) -> None:
         store.add(keys[todo[j]], result)
